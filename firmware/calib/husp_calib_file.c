@@ -8,6 +8,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "calib/husp_calib.h"
@@ -297,13 +298,35 @@ int husp_calib_parse(const char *text, size_t len, HuspCalibration *cal, char *e
 int husp_calib_load(const char *path, HuspCalibration *cal, char *err, size_t nerr)
 {
     char buf[HUSP_CALIB_FILE_MAX + 1];
-    int fd = open(path, O_RDONLY | O_CLOEXEC);
+    /* O_NONBLOCK: opening a FIFO without a writer (or a device) must not block the daemon;
+     * anything but a regular file is refused before a byte is read. */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC);
     if (fd < 0) {
         set_err(err, nerr, "%s: %s", path, strerror(errno));
         return -1;
     }
+    struct stat st;
+    if (fstat(fd, &st) != 0) {
+        set_err(err, nerr, "%s: fstat: %s", path, strerror(errno));
+        close(fd);
+        return -1;
+    }
+    if (!S_ISREG(st.st_mode)) {
+        set_err(err, nerr, "%s refused: not a regular file (%s)", path,
+                S_ISFIFO(st.st_mode) ? "a FIFO" : S_ISCHR(st.st_mode) ? "a character device"
+                : S_ISDIR(st.st_mode) ? "a directory" : S_ISSOCK(st.st_mode) ? "a socket"
+                : "a special file");
+        close(fd);
+        return -1;
+    }
+    if (st.st_size > HUSP_CALIB_FILE_MAX) {
+        set_err(err, nerr, "%s refused: larger than %d bytes: not a calibration file", path,
+                HUSP_CALIB_FILE_MAX);
+        close(fd);
+        return -1;
+    }
     size_t len = 0;
-    for (;;) {
+    for (;;) { /* at most HUSP_CALIB_FILE_MAX + 1 bytes, even if the file grows meanwhile */
         ssize_t r = read(fd, buf + len, sizeof buf - len);
         if (r < 0 && errno == EINTR) continue;
         if (r < 0) {

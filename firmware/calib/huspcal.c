@@ -135,6 +135,7 @@ static int emu_next(void *ctx, HuspMpu9150Sample *s, HuspStatus *st, double *t)
             e->ended = true;
             return 0;
         }
+        if (e->ms->budget_used && !interrupted) continue; /* lines without records: read on */
         /* A live pipe that has not delivered up to t yet: wait for it (bounded 10 s). */
         if (r > 0 || e->ms->has_pending || again > 10000 || interrupted) break;
         struct timespec ts = {0, 1000000L};

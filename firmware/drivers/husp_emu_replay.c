@@ -4,6 +4,7 @@
  * report for a recorded or simulated motion, with faults if wanted. `--help` for usage. */
 #define _GNU_SOURCE
 #include <getopt.h>
+#include <poll.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -142,8 +143,18 @@ int main(int argc, char **argv)
             else
                 husp_emu_clear_fault(&emu, faults[i].mask);
         }
-        int r = husp_motion_stream_drive(&ms, &emu, t);
-        if (r == HUSP_MS_EOF) break;
+        /* No record in hand (a pipe not written yet, or the reader's per-call budget used
+         * on comment or garbage lines): wait for input and read on, so that the chip read
+         * at t holds what the stream says for t. poll() returns at once for a file. */
+        int r, applied = 0;
+        while ((r = husp_motion_stream_drive(&ms, &emu, t)) >= 0) {
+            applied += r;
+            if (ms.has_pending) break; /* the next record lies after t */
+            if (ms.budget_used) continue; /* comment or garbage lines: read on */
+            struct pollfd pfd = {.fd = ms.fd, .events = POLLIN};
+            (void)poll(&pfd, 1, -1);
+        }
+        if (r == HUSP_MS_EOF && applied == 0) break;
         if (r == HUSP_MS_ERROR) {
             fprintf(stderr, "husp_emu_replay: %s\n", ms.error);
             return 1;

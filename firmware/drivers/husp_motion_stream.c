@@ -89,11 +89,22 @@ int husp_motion_parse_line(const char *line, HuspMotionRecord *rec, char *err, s
     return 0;
 }
 
-/* Handle one complete line: 1 record, 0 skipped, -1 fatal (foreign header). */
-static int handle_line(HuspMotionStream *ms, char *line, HuspMotionRecord *rec)
+static void bad_line(HuspMotionStream *ms, const char *why)
+{
+    ms->bad_lines++;
+    ms->last_bad_line = ms->line_no;
+    snprintf(ms->error, sizeof ms->error, "line %u skipped: %s", (unsigned)ms->line_no, why);
+}
+
+/* Handle one complete line of n bytes (NUL-terminated at n): 1 record, 0 skipped, -1 fatal
+ * (foreign header). */
+static int handle_line(HuspMotionStream *ms, char *line, size_t n, HuspMotionRecord *rec)
 {
     ms->line_no++;
-    size_t n = strlen(line);
+    if (memchr(line, '\0', n)) { /* binary data: strlen() would silently cut the line */
+        bad_line(ms, "contains a NUL byte (binary data)");
+        return 0;
+    }
     while (n && (line[n - 1] == '\r' || line[n - 1] == ' ')) line[--n] = '\0';
     if (n == 0 || line[0] == '#') return 0;
     if (!ms->header_checked) {
@@ -110,16 +121,11 @@ static int handle_line(HuspMotionStream *ms, char *line, HuspMotionRecord *rec)
     }
     char why[96];
     if (husp_motion_parse_line(line, rec, why, sizeof why) != 0) {
-        ms->bad_lines++;
-        ms->last_bad_line = ms->line_no;
-        snprintf(ms->error, sizeof ms->error, "line %u skipped: %s", (unsigned)ms->line_no, why);
+        bad_line(ms, why);
         return 0;
     }
     if (rec->t_s < ms->last_t_s) {
-        ms->bad_lines++;
-        ms->last_bad_line = ms->line_no;
-        snprintf(ms->error, sizeof ms->error, "line %u skipped: time goes backwards",
-                 (unsigned)ms->line_no);
+        bad_line(ms, "time goes backwards");
         return 0;
     }
     ms->last_t_s = rec->t_s;
@@ -130,6 +136,8 @@ static int handle_line(HuspMotionStream *ms, char *line, HuspMotionRecord *rec)
 int husp_motion_stream_next(HuspMotionStream *ms, HuspMotionRecord *rec)
 {
     if (ms->fd < 0) return HUSP_MS_ERROR;
+    size_t budget = HUSP_MOTION_READ_BUDGET; /* bytes this call may still read */
+    ms->budget_used = false;
     for (;;) {
         /* A complete line in the buffer? */
         char *nl = memchr(ms->buf, '\n', ms->len);
@@ -140,7 +148,7 @@ int husp_motion_stream_next(HuspMotionStream *ms, HuspMotionRecord *rec)
             if (ms->skipping_long_line) {
                 ms->skipping_long_line = false; /* the tail of an over-long line */
             } else {
-                r = handle_line(ms, ms->buf, rec);
+                r = handle_line(ms, ms->buf, used - 1, rec);
             }
             memmove(ms->buf, ms->buf + used, ms->len - used);
             ms->len -= used;
@@ -150,11 +158,11 @@ int husp_motion_stream_next(HuspMotionStream *ms, HuspMotionRecord *rec)
         }
         if (ms->len >= sizeof ms->buf - 1) { /* over-long line: count it, skip to its end */
             if (!ms->skipping_long_line) {
+                char why[48];
                 ms->line_no++;
-                ms->bad_lines++;
-                ms->last_bad_line = ms->line_no;
-                snprintf(ms->error, sizeof ms->error, "line %u skipped: longer than %d bytes",
-                         (unsigned)ms->line_no, HUSP_MOTION_LINE_MAX);
+                /* room for the line, its newline and the terminating NUL */
+                snprintf(why, sizeof why, "longer than %d bytes", HUSP_MOTION_LINE_MAX - 2);
+                bad_line(ms, why);
             }
             ms->skipping_long_line = true;
             ms->len = 0;
@@ -162,17 +170,27 @@ int husp_motion_stream_next(HuspMotionStream *ms, HuspMotionRecord *rec)
         if (ms->eof) {
             if (ms->len == 0) return HUSP_MS_EOF;
             /* last line without a newline */
-            ms->buf[ms->len < sizeof ms->buf ? ms->len : sizeof ms->buf - 1] = '\0';
+            size_t n = ms->len < sizeof ms->buf ? ms->len : sizeof ms->buf - 1;
+            ms->buf[n] = '\0';
             ms->len = 0;
             if (ms->skipping_long_line) return HUSP_MS_EOF;
-            int r = handle_line(ms, ms->buf, rec);
+            int r = handle_line(ms, ms->buf, n, rec);
             if (r == 1) return HUSP_MS_RECORD;
             if (r < 0) return HUSP_MS_ERROR;
             return HUSP_MS_EOF;
         }
-        ssize_t got = read(ms->fd, ms->buf + ms->len, sizeof ms->buf - ms->len - 1);
+        /* A source that always has bytes but no record (a character device, garbage)
+         * would keep this loop going for ever: hand back control once the budget is used. */
+        if (budget == 0) {
+            ms->budget_used = true;
+            return HUSP_MS_AGAIN;
+        }
+        size_t room = sizeof ms->buf - ms->len - 1;
+        ssize_t got = read(ms->fd, ms->buf + ms->len, room < budget ? room : budget);
         if (got > 0) {
             ms->len += (size_t)got;
+            ms->bytes_read += (uint64_t)got;
+            budget -= (size_t)got;
             ms->got_bytes = true;
             continue;
         }
@@ -205,6 +223,7 @@ int husp_motion_stream_drive(HuspMotionStream *ms, HuspMpuEmu *emu, double t_s)
         ms->has_pending = false;
         applied++;
     }
+    if (last == HUSP_MS_AGAIN && ms->budget_used) return applied; /* more may follow <= t_s */
     husp_emu_set_time(emu, t_s);
     if (applied == 0 && (last == HUSP_MS_EOF || last == HUSP_MS_ERROR)) return last;
     return applied;

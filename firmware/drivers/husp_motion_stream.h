@@ -8,9 +8,14 @@
  * finite, time going backwards, too long) is counted and skipped, its line number kept;
  * a header with other columns is refused (a foreign file).
  *
- * Works on a file or a pipe/FIFO; opened non-blocking, next() returns HUSP_MS_AGAIN when a
- * live writer has not sent the next line yet. A named FIFO opened before its writer is not
- * at its end: HUSP_MS_EOF comes only after a writer has sent data and closed. No heap: one
+ * Works on a file, a pipe/FIFO or a character device; opened non-blocking, next() returns
+ * HUSP_MS_AGAIN when a live writer has not sent the next line yet. A named FIFO opened
+ * before its writer is not at its end: HUSP_MS_EOF comes only after a writer has sent data
+ * and closed. One call of next() reads at most HUSP_MOTION_READ_BUDGET bytes and then
+ * returns HUSP_MS_AGAIN, so a source that never ends and never yields a record (binary
+ * garbage, /dev/zero, a line without end) cannot hold its caller: the caller's loop keeps
+ * its schedule and sees its stop requests. A line longer than HUSP_MOTION_LINE_MAX - 2 or
+ * containing a NUL byte is one bad line; reading resumes after its newline. No heap: one
  * fixed line buffer. */
 #ifndef HUSP_MOTION_STREAM_H
 #define HUSP_MOTION_STREAM_H
@@ -23,10 +28,12 @@
 
 #define HUSP_MOTION_HEADER "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
 #define HUSP_MOTION_LINE_MAX 512
+/* Bytes one next() call may read before it returns HUSP_MS_AGAIN (8 line buffers). */
+#define HUSP_MOTION_READ_BUDGET (8 * HUSP_MOTION_LINE_MAX)
 
 enum {
     HUSP_MS_RECORD = 1, /* a record was returned */
-    HUSP_MS_AGAIN = 0,  /* no complete line available now (pipe); call again later */
+    HUSP_MS_AGAIN = 0,  /* no record now (pipe idle, or the read budget used); call again */
     HUSP_MS_EOF = -1,   /* end of the stream */
     HUSP_MS_ERROR = -2, /* read error or foreign header; see error[] */
 };
@@ -43,6 +50,8 @@ typedef struct HuspMotionStream {
     bool is_fifo, got_bytes; /* a FIFO is at its end only once a writer came and went */
     char buf[HUSP_MOTION_LINE_MAX];
     size_t len;
+    uint64_t bytes_read; /* total read from fd (a caller's per-tick budget counts with it) */
+    bool budget_used;    /* the last next() returned AGAIN for its budget, not for no data */
     uint32_t line_no, records, bad_lines, last_bad_line;
     double last_t_s;
     char error[160]; /* last error or the reason of the last bad line */
@@ -64,7 +73,9 @@ int husp_motion_parse_line(const char *line, HuspMotionRecord *rec, char *err, s
 /* Drive an emulator up to time t_s: every record with time <= t_s is applied in order
  * (the clock moved to the record's time, then its inputs set), then the clock goes to t_s.
  * Returns the number of records applied, or HUSP_MS_EOF / HUSP_MS_ERROR when the stream
- * has ended / failed and nothing was applied. ms->current is the latest applied record. */
+ * has ended / failed and nothing was applied. ms->current is the latest applied record.
+ * If the reader's budget ran out first (ms->budget_used; lines without records) the clock
+ * stays at the last record applied: call again to read on, records <= t_s may follow. */
 int husp_motion_stream_drive(HuspMotionStream *ms, HuspMpuEmu *emu, double t_s);
 
 #endif

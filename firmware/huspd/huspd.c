@@ -16,6 +16,9 @@
 #define INIT_RETRY_NS (1 * NS_PER_S) /* a missing or failed chip is probed again each second */
 /* |field| this far from the reference magnitude: the magnetometer is disturbed. */
 #define MAG_DISTURBANCE_REL 0.25f
+/* Motion stream: bytes read at most per tick (16 KiB: over 100 lines, far more than any
+ * pose source sends per tick; a full pipe is drained within a few ticks). */
+#define STREAM_TICK_BYTES (16u * 1024u)
 
 static int64_t seconds_ns(double s) { return (int64_t)(s * (double)NS_PER_S + 0.5); }
 
@@ -353,19 +356,35 @@ static void drive_emulator(Huspd *d, double t_s)
         return;
     }
     if (d->stream_live) {
-        /* Live: every complete line now available, latest pose wins; t_s column ignored. */
+        /* Live: the complete lines now available, latest pose wins; t_s column ignored.
+         * At most STREAM_TICK_BYTES a tick, and not after a stop request: a source that
+         * always has data (a character device, a fast writer) must not hold the loop. */
         HuspMotionRecord rec;
-        int r, guard = 10000;
-        while (guard-- > 0 && (r = husp_motion_stream_next(&d->stream, &rec)) == HUSP_MS_RECORD)
+        int r = HUSP_MS_AGAIN;
+        const uint64_t start = d->stream.bytes_read;
+        while (!d->stop && d->stream.bytes_read - start < STREAM_TICK_BYTES &&
+               (r = husp_motion_stream_next(&d->stream, &rec)) == HUSP_MS_RECORD)
             husp_emu_set_input(&d->emu, rec.gyr, rec.acc, rec.mag);
-        if (guard > 0 && r == HUSP_MS_EOF) {
+        if (r == HUSP_MS_EOF) {
             HLOG_I("motion stream: live input closed after %u lines; holding the last pose",
                    d->stream.records);
+            d->stream_ended = true;
+        } else if (r == HUSP_MS_ERROR) {
+            HLOG_E("motion stream: %s; holding the last pose", d->stream.error);
             d->stream_ended = true;
         }
         husp_emu_set_time(&d->emu, t_s);
     } else {
-        int r = husp_motion_stream_drive(&d->stream, &d->emu, t_s);
+        /* A file: drive() stops at the reader's per-call budget when lines without a
+         * record (comments, garbage) fill it; read on up to STREAM_TICK_BYTES a tick so
+         * the records behind them are applied at their time. */
+        const uint64_t start = d->stream.bytes_read;
+        int r;
+        do
+            r = husp_motion_stream_drive(&d->stream, &d->emu, t_s);
+        while (r >= 0 && d->stream.budget_used && !d->stop &&
+               d->stream.bytes_read - start < STREAM_TICK_BYTES);
+        husp_emu_set_time(&d->emu, t_s); /* the tick's time even if the budget ran out */
         if (r == HUSP_MS_EOF || r == HUSP_MS_ERROR) {
             if (r == HUSP_MS_ERROR)
                 HLOG_E("motion stream: %s", d->stream.error);
@@ -377,9 +396,14 @@ static void drive_emulator(Huspd *d, double t_s)
                 d->finished = true;
         }
     }
-    if (d->stream.bad_lines && d->stream.last_bad_line) {
-        HLOG_W("motion stream: line %u skipped: %s", d->stream.last_bad_line, d->stream.error);
+    /* Bad lines: the first one, then at most one line per 10 s (a garbage source would
+     * otherwise fill the log). */
+    if (d->stream.bad_lines && d->stream.last_bad_line &&
+        (d->bad_lines_logged == 0 || t_s - d->bad_line_log_s >= 10.0)) {
+        HLOG_W("motion stream: %s (%u bad lines so far)", d->stream.error, d->stream.bad_lines);
         d->stream.last_bad_line = 0;
+        d->bad_lines_logged = d->stream.bad_lines;
+        d->bad_line_log_s = t_s;
     }
 }
 

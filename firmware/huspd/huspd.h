@@ -33,6 +33,8 @@ typedef struct Huspd {
     HuspMpuEmu emu;
     HuspMotionStream stream;
     bool have_stream, stream_live, stream_ended;
+    uint32_t bad_lines_logged; /* stream.bad_lines at the last warning (rate-limited) */
+    double bad_line_log_s;
     HuspMpu9150Config dev_cfg;
     HuspMpu9150 dev;
     bool dev_ready;

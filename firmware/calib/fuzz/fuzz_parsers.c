@@ -58,8 +58,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         static HuspMotionStream ms;
         husp_motion_stream_open_fd(&ms, p[0], true);
         int r, guard = 0;
-        while ((r = husp_motion_stream_next(&ms, &rec)) == HUSP_MS_RECORD)
-            if (++guard > (int)size + 1) __builtin_trap(); /* more records than lines */
+        /* AGAIN: the per-call read budget was used on lines without a record. */
+        while ((r = husp_motion_stream_next(&ms, &rec)) == HUSP_MS_RECORD || r == HUSP_MS_AGAIN)
+            if (++guard > (int)size + 1) __builtin_trap(); /* more calls than bytes */
         if (r != HUSP_MS_EOF && r != HUSP_MS_ERROR) __builtin_trap();
         husp_motion_stream_close(&ms);
     }

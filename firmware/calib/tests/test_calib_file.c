@@ -1,5 +1,6 @@
 /* The calibration file: round trip, and refusal of corrupt, truncated, foreign and
- * newer-version files with the previous calibration kept. */
+ * newer-version files and of anything not a regular file, with the previous calibration
+ * kept. */
 #define _POSIX_C_SOURCE 200809L
 #include <fcntl.h>
 #include <stdio.h>
@@ -184,6 +185,40 @@ static void test_save_failure_keeps_old_file(void)
     HUSP_CHECK(strstr(err, "mag_field_ut") != NULL);
 }
 
+/* A FIFO without a writer, a character device, a directory: refused at once, without
+ * blocking and without reading (alarm: a load that blocks kills the test, not hangs it). */
+static void test_special_files_refused_without_blocking(void)
+{
+    char fifo[160];
+    snprintf(fifo, sizeof fifo, "%s/fifo.cal", dir);
+    HUSP_CHECK(mkfifo(fifo, 0600) == 0);
+    const char *paths[] = {fifo, "/dev/zero", "/dev/urandom", dir};
+    const char *kinds[] = {"a FIFO", "a character device", "a character device", "a directory"};
+    alarm(10);
+    for (int i = 0; i < 4; i++) {
+        HuspCalibration c, before;
+        sample_cal(&c);
+        before = c;
+        char err[256] = "";
+        HUSP_CHECK(husp_calib_load(paths[i], &c, err, sizeof err) == -1);
+        HUSP_CHECK(strstr(err, "not a regular file") != NULL && strstr(err, kinds[i]) != NULL);
+        HUSP_CHECK(memcmp(&c, &before, sizeof c) == 0);
+    }
+    alarm(0);
+    unlink(fifo);
+    /* A regular file larger than any calibration file: refused from its size. */
+    char big[160];
+    snprintf(big, sizeof big, "%s/big.cal", dir);
+    int fd = open(big, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    HUSP_CHECK(fd >= 0 && ftruncate(fd, 1 << 20) == 0);
+    close(fd);
+    HuspCalibration c;
+    char err[256] = "";
+    HUSP_CHECK(husp_calib_load(big, &c, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "larger than") != NULL);
+    unlink(big);
+}
+
 /* Seeded random damage never crashes the parser; whatever it accepts is the original. */
 static void test_random_damage(void)
 {
@@ -235,6 +270,7 @@ int main(void)
     HUSP_RUN(test_refusals);
     HUSP_RUN(test_save_failure_keeps_old_file);
     HUSP_RUN(test_random_damage);
+    HUSP_RUN(test_special_files_refused_without_blocking);
     unlink(path);
     rmdir(dir);
     return husp_test_report();

@@ -189,10 +189,118 @@ static void test_drive_emulator(void)
     HUSP_CHECK_NEAR(emu.acc[0], 2.0, 1e-6);
     HUSP_CHECK(husp_motion_stream_drive(&ms, &emu, 0.4) == HUSP_MS_EOF);
     husp_motion_stream_close(&ms);
+
+    /* 10 KB of comments between two records: drive() stops at the read budget with the
+     * clock at the last record applied (not at t, or the record behind the comments would
+     * be applied late); called again it reads on and applies it at its own time. */
+    HUSP_CHECK(pipe(p) == 0);
+    write_all(p[1], HUSP_MOTION_HEADER "\n0.00,0,0,0,0,0,-9.8,0,0,0,0,0,0\n");
+    char comment[101];
+    memset(comment, 'x', sizeof comment);
+    comment[0] = '#';
+    comment[99] = '\n';
+    comment[100] = '\0';
+    for (int i = 0; i < 100; i++) write_all(p[1], comment);
+    write_all(p[1], "0.10,0,0,0,1,0,-9.8,0,0,0,0,0,0\n0.20,0,0,0,2,0,-9.8,0,0,0,0,0,0\n");
+    close(p[1]);
+    husp_motion_stream_open_fd(&ms, p[0], true);
+    husp_emu_init(&emu, NULL);
+    int applied = husp_motion_stream_drive(&ms, &emu, 0.15), calls = 1;
+    HUSP_CHECK(applied == 1 && ms.budget_used && emu.now_s < 0.05);
+    while (ms.budget_used && calls < 10) {
+        applied += husp_motion_stream_drive(&ms, &emu, 0.15);
+        calls++;
+    }
+    HUSP_CHECK(applied == 2 && calls >= 2 && calls < 10 && !ms.budget_used && ms.has_pending);
+    HUSP_CHECK_NEAR(emu.acc[0], 1.0, 1e-6);
+    HUSP_CHECK_NEAR(emu.now_s, 0.15, 1e-12);
+    husp_motion_stream_close(&ms);
+}
+
+/* Sources that never end and never give a record: every next() returns HUSP_MS_AGAIN after
+ * at most HUSP_MOTION_READ_BUDGET bytes (before: it never returned). alarm(): a call that
+ * does not return kills the test instead of hanging it. */
+static void test_endless_sources_return_within_budget(void)
+{
+    alarm(20);
+    HuspMotionStream ms;
+    HuspMotionRecord r;
+    /* /dev/zero: one line without end (NUL bytes, no newline): one bad line. */
+    HUSP_CHECK(husp_motion_stream_open(&ms, "/dev/zero") == 0);
+    for (int i = 0; i < 50; i++) {
+        uint64_t before = ms.bytes_read;
+        HUSP_CHECK(husp_motion_stream_next(&ms, &r) == HUSP_MS_AGAIN);
+        HUSP_CHECK(ms.bytes_read - before <= HUSP_MOTION_READ_BUDGET);
+    }
+    HUSP_CHECK(ms.bytes_read >= 50u * HUSP_MOTION_READ_BUDGET / 2);
+    HUSP_CHECK(ms.bad_lines == 1 && strstr(ms.error, "longer than") != NULL);
+    husp_motion_stream_close(&ms);
+    /* /dev/urandom: binary garbage with a newline now and then. Random: its first line may
+     * look like a foreign header (ERROR); it never gives a record. */
+    HUSP_CHECK(husp_motion_stream_open(&ms, "/dev/urandom") == 0);
+    for (int i = 0; i < 50; i++) {
+        uint64_t before = ms.bytes_read;
+        int rc = husp_motion_stream_next(&ms, &r);
+        HUSP_CHECK(rc == HUSP_MS_AGAIN || rc == HUSP_MS_ERROR);
+        HUSP_CHECK(ms.bytes_read - before <= HUSP_MOTION_READ_BUDGET);
+    }
+    HUSP_CHECK(ms.bad_lines > 0);
+    husp_motion_stream_close(&ms);
+    /* A pipe kept full of seeded garbage lines, a valid record after every 200 of them:
+     * each record still comes out (resync at each newline), the calls stay bounded. */
+    int p[2];
+    HUSP_CHECK(pipe(p) == 0);
+    HUSP_CHECK(fcntl(p[0], F_SETFL, O_NONBLOCK) == 0 && fcntl(p[1], F_SETFL, O_NONBLOCK) == 0);
+    husp_motion_stream_open_fd(&ms, p[0], true);
+    uint32_t state = 77u;
+    int sent = 0, got = 0, lines = 0;
+    char line[128];
+    for (int round = 0; round < 400; round++) {
+        for (;;) { /* fill the pipe */
+            int n;
+            if (++lines % 200 == 0) {
+                n = snprintf(line, sizeof line, "%d,0,0,0,0,0,-9.8,1,2,3,0,0,%d\n", sent, sent);
+            } else {
+                n = 1 + (int)((state >> 8) % 100);
+                for (int k = 0; k < n; k++) {
+                    state = state * 1664525u + 1013904223u;
+                    line[k] = (char)(state >> 24);
+                    if (line[k] == '\n') line[k] = 'x';
+                }
+                line[n - 1] = '\n';
+            }
+            if (write(p[1], line, (size_t)n) != n) break; /* full (or a partial line) */
+            if (lines % 200 == 0) sent++;
+        }
+        uint64_t before = ms.bytes_read;
+        int rc = husp_motion_stream_next(&ms, &r);
+        HUSP_CHECK(rc == HUSP_MS_AGAIN || rc == HUSP_MS_RECORD);
+        HUSP_CHECK(ms.bytes_read - before <= HUSP_MOTION_READ_BUDGET);
+        if (rc == HUSP_MS_RECORD) {
+            HUSP_CHECK((int)r.euler_deg[2] == got);
+            got++;
+        }
+    }
+    HUSP_CHECK(got > 0);
+    close(p[1]);
+    husp_motion_stream_close(&ms);
+    /* NUL bytes inside a line: a bad line, not a line cut short at the NUL. */
+    HUSP_CHECK(pipe(p) == 0);
+    static const char nul_lines[] = "1,0,0,0,0,0,0,0,0,0,0,0,0\0junk\n\0\0\n"
+                                    "2,0,0,0,0,0,0,0,0,0,0,0,0\n";
+    HUSP_CHECK(write(p[1], nul_lines, sizeof nul_lines - 1) == (ssize_t)sizeof nul_lines - 1);
+    close(p[1]);
+    husp_motion_stream_open_fd(&ms, p[0], true);
+    HUSP_CHECK(husp_motion_stream_next(&ms, &r) == HUSP_MS_RECORD);
+    HUSP_CHECK_NEAR(r.t_s, 2.0, 1e-12);
+    HUSP_CHECK(ms.bad_lines == 2 && ms.last_bad_line == 2 && strstr(ms.error, "NUL") != NULL);
+    husp_motion_stream_close(&ms);
+    alarm(0);
 }
 
 int main(void)
 {
+    HUSP_RUN(test_endless_sources_return_within_budget);
     HUSP_RUN(test_garbage_interleaved);
     HUSP_RUN(test_named_fifo_waits_for_writer);
     HUSP_RUN(test_drive_emulator);
