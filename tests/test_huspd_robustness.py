@@ -2,7 +2,9 @@
 from /dev/urandom, /dev/zero, a FIFO fed garbage without end, a FIFO whose writer never
 writes, a line that never ends, and a flood of valid lines. In every case --duration and
 SIGTERM stop it promptly and the loop keeps producing frames on schedule. A FIFO as the
-calibration file is refused without blocking."""
+calibration file is refused without blocking. A SIGHUP with a corrupt (or vanished)
+calibration file keeps the calibration in use: CALIBRATED stays set, CALIB_REJECTED is
+set at once, a later good file clears it."""
 
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ import os
 import signal
 import subprocess
 import time
+import zlib
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -142,3 +145,82 @@ def test_calibration_fifo_is_refused_without_blocking(tmp_path):
     assert not st[-1].status & wire.Status.CALIBRATED
     p, out, log = _start(tmp_path, "--calib", str(fifo), "--calib-strict", "--duration", "0.5")
     assert _wait(p, STOP_BOUND_S) == 2
+
+
+# ---- SIGHUP with a bad calibration file ----------------------------------------------------
+
+_CAL_KEYS = [
+    ("probe_id", "husp-0042"),
+    ("date", None),
+    ("parts", "gyro acc mag"),
+    ("gyro_bias_radps", "0 0 0.01"),
+    ("gyro_var_radps2", "1e-06 1e-06 1e-06"),
+    ("acc_var_mps2_2", "0.0004 0.0004 0.0004"),
+    ("mag_var_ut2", "0.36 0.36 0.36"),
+    ("acc_offset_mps2", "0 0 0"),
+    ("acc_scale", "1 1 1"),
+    ("mag_hard_iron_ut", "0 0 0"),
+    ("mag_soft_iron", "1 0 0 0 1 0 0 0 1"),
+    ("mag_field_ut", "45.3"),
+    ("mag_residual_rel", "0.01"),
+    ("mag_coverage", "0.9"),
+    ("temp_c", "25"),
+]
+
+
+def _write_calibration(path: Path, date: str) -> None:
+    """A calibration file in the firmware's format (docs/calibration.md), CRC-32 last."""
+    body = "HUSP-CALIBRATION 1\n" + "".join(
+        f"{k} = {date if v is None else v}\n" for k, v in _CAL_KEYS
+    )
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(body + f"crc32 = 0x{zlib.crc32(body.encode()):08x}\n")
+    tmp.replace(path)
+
+
+def _hup_and_wait(p: subprocess.Popen, out: Path, n_cal: int) -> list[wire.Message]:
+    p.send_signal(signal.SIGHUP)
+    msgs = _wait_for_frames(out, wire.Calibration, n_cal)
+    time.sleep(0.3)  # a few ATTITUDE frames after the reload
+    return msgs
+
+
+def test_sighup_with_a_corrupt_file_keeps_the_calibration(tmp_path):
+    cal = tmp_path / "calibration.txt"
+    _write_calibration(cal, "2026-12-12T10:00:00Z")
+    p, out, log = _start(tmp_path, "--calib", str(cal))
+    try:
+        assert _wait_for_frames(out, wire.Attitude, 5)
+        data = bytearray(cal.read_bytes())
+        data[40] ^= 0x01  # one flipped bit: the CRC no longer matches
+        cal.write_bytes(bytes(data))
+        _hup_and_wait(p, out, 2)
+        cal.unlink()  # gone: the same
+        _hup_and_wait(p, out, 3)
+        _write_calibration(cal, "2026-12-17T12:00:00Z")  # a good one again
+        _hup_and_wait(p, out, 4)
+    finally:
+        p.send_signal(signal.SIGTERM)
+        code = _wait(p, STOP_BOUND_S)
+    assert code == 0
+    msgs = _frames(out)
+    cal_at = [i for i, m in enumerate(msgs) if isinstance(m, wire.Calibration)]
+    assert len(cal_at) == 4, log.read_text()
+    dates = [msgs[i].date for i in cal_at]
+    assert dates == ["2026-12-12T10:00:00Z"] * 3 + ["2026-12-17T12:00:00Z"]
+    assert all(msgs[i].parts == 7 and msgs[i].gyro_bias[2] == pytest.approx(0.01) for i in cal_at)
+    rejected = [False, True, True, False]
+    for k, i in enumerate(cal_at):
+        end = cal_at[k + 1] if k + 1 < len(cal_at) else len(msgs)
+        if k > 0:  # the reload's outcome goes out at once, right after the CALIBRATION
+            st = msgs[i + 1]
+            assert isinstance(st, wire.StatusReport)
+            assert st.status & wire.Status.CALIBRATED
+            assert bool(st.status & wire.Status.CALIB_REJECTED) == rejected[k]
+        att = [m for m in msgs[i:end] if isinstance(m, wire.Attitude)]
+        assert len(att) >= 5
+        assert all(m.status & wire.Status.CALIBRATED for m in att)
+        assert all(bool(m.status & wire.Status.CALIB_REJECTED) == rejected[k] for m in att)
+    text = log.read_text()
+    assert "checksum mismatch" in text and "keeping the calibration in use" in text
+    assert "not found; keeping the calibration in use" in text

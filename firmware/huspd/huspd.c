@@ -111,31 +111,10 @@ static void send_calibration(Huspd *d)
 static void init_sensor(Huspd *d, int64_t now_ns);
 static void apply_faults(Huspd *d, double t_s);
 
-void huspd_load_calibration(Huspd *d)
+/* The filter's parameters and state for the calibration in d->cal: the covariances from
+ * the measured noise at rest (the paper's method); the filter starts again. */
+static void init_filter(Huspd *d)
 {
-    husp_calib_identity(&d->cal);
-    d->calibrated = false;
-    d->calib_rejected = false;
-    if (!d->opt.calib_path) {
-        HLOG_I("calibration: none (--no-calib): running uncalibrated");
-    } else if (access(d->opt.calib_path, F_OK) != 0) {
-        HLOG_W("calibration: %s not found: running UNCALIBRATED (run the calibration first)",
-               d->opt.calib_path);
-    } else {
-        char err[256];
-        HuspCalibration cal;
-        if (husp_calib_load(d->opt.calib_path, &cal, err, sizeof err) == 0) {
-            d->cal = cal;
-            d->calibrated = true;
-            HLOG_I("calibration: %s loaded (probe %s, %s, parts%s%s%s)", d->opt.calib_path,
-                   cal.probe_id, cal.date, cal.parts & HUSP_CAL_GYRO ? " gyro" : "",
-                   cal.parts & HUSP_CAL_ACC ? " acc" : "", cal.parts & HUSP_CAL_MAG ? " mag" : "");
-        } else {
-            d->calib_rejected = true;
-            HLOG_E("calibration: %s refused: %s; running UNCALIBRATED", d->opt.calib_path, err);
-        }
-    }
-    /* The filter's covariances from the measured noise at rest (the paper's method). */
     husp_fusion_default_params(&d->fparams);
     d->fparams.variant = d->opt.variant;
     if (d->calibrated && (d->cal.parts & HUSP_CAL_GYRO)) {
@@ -150,6 +129,47 @@ void huspd_load_calibration(Huspd *d)
     }
     husp_fusion_init(&d->fusion, &d->fparams);
     d->have_last_sample = false;
+}
+
+void huspd_load_calibration(Huspd *d)
+{
+    const char *path = d->opt.calib_path;
+    const bool exists = path && access(path, F_OK) == 0;
+    char err[256];
+    HuspCalibration cal;
+    if (exists && husp_calib_load(path, &cal, err, sizeof err) == 0) {
+        d->cal = cal;
+        d->calibrated = true;
+        d->calib_rejected = false;
+        HLOG_I("calibration: %s loaded (probe %s, %s, parts%s%s%s)", path, cal.probe_id,
+               cal.date, cal.parts & HUSP_CAL_GYRO ? " gyro" : "",
+               cal.parts & HUSP_CAL_ACC ? " acc" : "", cal.parts & HUSP_CAL_MAG ? " mag" : "");
+        init_filter(d);
+        return;
+    }
+    if (path && d->calibrated) {
+        /* A reload (SIGHUP) without a good file keeps the calibration in use, filter state
+         * included: dropping a good calibration for a damaged or vanished file would leave
+         * the probe uncalibrated until someone notices. CALIB_REJECTED tells the host. */
+        if (!exists)
+            snprintf(err, sizeof err, "%s not found", path);
+        d->calib_rejected = true;
+        HLOG_E("calibration: %s; keeping the calibration in use (probe %s, %s)", err,
+               d->cal.probe_id, d->cal.date);
+        return;
+    }
+    if (!path) {
+        HLOG_I("calibration: none (--no-calib): running uncalibrated");
+    } else if (!exists) {
+        HLOG_W("calibration: %s not found: running UNCALIBRATED (run the calibration first)",
+               path);
+    } else {
+        HLOG_E("calibration: %s; running UNCALIBRATED", err);
+    }
+    d->calib_rejected = exists;
+    husp_calib_identity(&d->cal);
+    d->calibrated = false;
+    init_filter(d);
 }
 
 static bool is_live_stream(const char *path)
@@ -474,6 +494,17 @@ static bool mag_disturbed(const Huspd *d, const float mag[3])
     return ref > 0.0f && fabsf(m - ref) > MAG_DISTURBANCE_REL * ref;
 }
 
+/* The flags that follow the daemon's state, not the sample. */
+static void update_state_flags(Huspd *d)
+{
+    d->flags = (d->flags & ~(uint32_t)(HUSP_ST_CALIBRATED | HUSP_ST_CALIB_REJECTED |
+                                       HUSP_ST_RAW_MODE | HUSP_ST_EMULATOR)) |
+               (d->calibrated ? HUSP_ST_CALIBRATED : 0u) |
+               (d->calib_rejected ? HUSP_ST_CALIB_REJECTED : 0u) |
+               (d->mode != HUSP_MODE_ATTITUDE ? HUSP_ST_RAW_MODE : 0u) |
+               (d->opt.emulator ? HUSP_ST_EMULATOR : 0u);
+}
+
 void huspd_tick(Huspd *d, int64_t now_ns)
 {
     read_commands(d, now_ns);
@@ -481,12 +512,7 @@ void huspd_tick(Huspd *d, int64_t now_ns)
         drive_emulator(d, (double)(now_ns - d->t0_ns) / (double)NS_PER_S);
 
     d->flags &= ~(uint32_t)(HUSP_ST_MAG_VALID | HUSP_ST_MAG_DISTURBANCE);
-    d->flags = (d->flags & ~(uint32_t)(HUSP_ST_CALIBRATED | HUSP_ST_CALIB_REJECTED |
-                                       HUSP_ST_RAW_MODE | HUSP_ST_EMULATOR)) |
-               (d->calibrated ? HUSP_ST_CALIBRATED : 0u) |
-               (d->calib_rejected ? HUSP_ST_CALIB_REJECTED : 0u) |
-               (d->mode != HUSP_MODE_ATTITUDE ? HUSP_ST_RAW_MODE : 0u) |
-               (d->opt.emulator ? HUSP_ST_EMULATOR : 0u);
+    update_state_flags(d);
 
     HuspMpu9150Sample s;
     memset(&s, 0, sizeof s);
@@ -601,13 +627,17 @@ int huspd_run(Huspd *d)
             break;
         if (d->ticker.deadline_ns >= end_ns)
             break;
+        int64_t now = d->clock.now_ns(d->clock.ctx);
         if (d->reload) {
             d->reload = 0;
             HLOG_I("SIGHUP: reloading the calibration");
             huspd_load_calibration(d);
             send_calibration(d);
+            /* The outcome at once (CALIBRATED, CALIB_REJECTED), not at the next period. */
+            update_state_flags(d);
+            send_status(d, now);
+            d->next_status_ns = now + seconds_ns(d->opt.status_interval_s);
         }
-        int64_t now = d->clock.now_ns(d->clock.ctx);
         huspd_tick(d, now);
         uint32_t missed;
         int64_t done = d->clock.now_ns(d->clock.ctx);

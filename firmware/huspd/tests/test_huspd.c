@@ -2,7 +2,8 @@
  * file, decoded with the wire decoder. Checks the fixed-rate timing (timestamps on the grid,
  * an injected late wake-up counted as an overrun and skipped, not burst), contiguous
  * sequence numbers, the attitude following the stream's truth, sensor faults reported and
- * recovered from, the calibration cases (absent, valid, corrupt, --calib-strict), commands. */
+ * recovered from, the calibration cases (absent, valid, corrupt, --calib-strict, a SIGHUP
+ * with a corrupt or vanished file keeping the calibration in use), commands. */
 #define _DEFAULT_SOURCE
 #include <math.h>
 #include <stdio.h>
@@ -19,12 +20,17 @@
 #define STREAM "test_huspd_stream.csv"
 #define OUT "test_huspd_frames.bin"
 
-/* ---- simulated clock: sleeps jump to the deadline; one wake-up can be made late. */
+static Huspd dut; /* the daemon under test (run()) */
+
+/* ---- simulated clock: sleeps jump to the deadline; one wake-up can be made late; a
+ * SIGHUP can arrive during given sleeps (hup_at[i] > 0), after calling before_hup(i). */
 typedef struct {
     int64_t now;
     int sleeps;
     int late_at;      /* the sleep that wakes late (-1: none) */
     int64_t late_ns;
+    int hup_at[4];
+    void (*before_hup)(int i);
 } FakeClock;
 
 static int64_t fake_now(void *ctx) { return ((FakeClock *)ctx)->now; }
@@ -34,6 +40,12 @@ static void fake_sleep(void *ctx, int64_t t, const volatile sig_atomic_t *stop)
     FakeClock *c = ctx;
     if (t > c->now)
         c->now = t;
+    for (int i = 0; i < 4; i++)
+        if (c->hup_at[i] > 0 && c->sleeps == c->hup_at[i]) {
+            if (c->before_hup)
+                c->before_hup(i);
+            dut.reload = 1;
+        }
     if (c->sleeps++ == c->late_at)
         c->now += c->late_ns;
 }
@@ -102,11 +114,11 @@ static void base_options(HuspdOptions *o)
 static int run(const HuspdOptions *o, FakeClock *clk)
 {
     HuspdClock c = {fake_now, fake_sleep, clk};
-    static Huspd d;
-    int r = huspd_open(&d, o, &c);
+    Huspd *d = &dut;
+    int r = huspd_open(d, o, &c);
     if (r == HUSPD_EXIT_OK)
-        r = huspd_run(&d);
-    huspd_close(&d);
+        r = huspd_run(d);
+    huspd_close(d);
     read_frames();
     return r;
 }
@@ -312,6 +324,85 @@ static void test_calibration_cases(void)
     HUSP_CHECK(run(&o, &clk) == HUSPD_EXIT_START);
 }
 
+/* SIGHUP reloads: a corrupt file and then a vanished one keep the calibration in use
+ * (CALIBRATED stays, CALIB_REJECTED set, a STATUS right after the CALIBRATION frame); a
+ * good file later is loaded and clears CALIB_REJECTED. */
+#define HUP_CAL "test_calib_hup.txt"
+static HuspCalibration hup_cal(const char *date)
+{
+    HuspCalibration cal;
+    husp_calib_identity(&cal);
+    cal.parts = HUSP_CAL_GYRO;
+    cal.gyro_bias[2] = 0.01f;
+    cal.gyro_var[0] = cal.gyro_var[1] = cal.gyro_var[2] = 1e-6f;
+    snprintf(cal.probe_id, sizeof cal.probe_id, "husp-0009");
+    snprintf(cal.date, sizeof cal.date, "%s", date);
+    return cal;
+}
+
+static void change_hup_file(int i)
+{
+    char err[256];
+    if (i == 0) { /* damaged in place: the CRC no longer matches */
+        FILE *f = fopen(HUP_CAL, "r+");
+        HUSP_CHECK(f && fseek(f, 40, SEEK_SET) == 0 && fputc('#', f) != EOF);
+        if (f)
+            fclose(f);
+    } else if (i == 1) {
+        HUSP_CHECK(unlink(HUP_CAL) == 0);
+    } else {
+        HuspCalibration cal = hup_cal("2026-12-17T12:00:00Z");
+        HUSP_CHECK(husp_calib_save(HUP_CAL, &cal, err, sizeof err) == 0);
+    }
+}
+
+static void test_sighup_with_a_bad_file_keeps_the_calibration(void)
+{
+    char err[256];
+    HuspCalibration cal = hup_cal("2026-12-12T10:00:00Z");
+    HUSP_CHECK(husp_calib_save(HUP_CAL, &cal, err, sizeof err) == 0);
+    HuspdOptions o;
+    base_options(&o);
+    o.duration_s = 3.0;
+    o.calib_path = HUP_CAL;
+    FakeClock clk = {.now = 0, .late_at = -1, .hup_at = {20, 40, 60}, .before_hup = change_hup_file};
+    HUSP_CHECK(run(&o, &clk) == HUSPD_EXIT_OK);
+    /* CALIBRATION frames: at start, then one per SIGHUP, each followed by a STATUS. */
+    int cal_at[4], ncal = 0;
+    for (int i = 0; i < frames.n; i++)
+        if (frames.msgs[i].type == HUSP_MSG_CALIBRATION && ncal < 4)
+            cal_at[ncal++] = i;
+    HUSP_CHECK(ncal == 4);
+    if (ncal != 4)
+        return;
+    const char *dates[4] = {"2026-12-12T10:00:00Z", "2026-12-12T10:00:00Z",
+                            "2026-12-12T10:00:00Z", "2026-12-17T12:00:00Z"};
+    const uint32_t want_rejected[4] = {0, HUSP_ST_CALIB_REJECTED, HUSP_ST_CALIB_REJECTED, 0};
+    for (int k = 0; k < 4; k++) {
+        const HuspWireCalibration *c = &frames.msgs[cal_at[k]].u.calibration;
+        HUSP_CHECK(c->parts == HUSP_CAL_GYRO && c->gyro_bias[2] == 0.01f);
+        HUSP_CHECK(strncmp(c->date, dates[k], 20) == 0);
+        if (k == 0)
+            continue;
+        const HuspWireMessage *st = &frames.msgs[cal_at[k] + 1];
+        HUSP_CHECK(st->type == HUSP_MSG_STATUS);
+        HUSP_CHECK(st->u.status.status & HUSP_ST_CALIBRATED);
+        HUSP_CHECK((st->u.status.status & HUSP_ST_CALIB_REJECTED) == want_rejected[k]);
+        /* Every ATTITUDE until the next reload says the same. */
+        int end = k < 3 ? cal_at[k + 1] : frames.n, att = 0;
+        for (int i = cal_at[k]; i < end; i++) {
+            const HuspWireMessage *m = &frames.msgs[i];
+            if (m->type != HUSP_MSG_ATTITUDE)
+                continue;
+            att++;
+            HUSP_CHECK(m->u.attitude.status & HUSP_ST_CALIBRATED);
+            HUSP_CHECK((m->u.attitude.status & HUSP_ST_CALIB_REJECTED) == want_rejected[k]);
+        }
+        HUSP_CHECK(att >= 15);
+    }
+    unlink(HUP_CAL);
+}
+
 static void test_raw_mode_and_stream_end(void)
 {
     HuspdOptions o;
@@ -370,6 +461,7 @@ int main(void)
     HUSP_RUN(test_sensor_fault_is_reported_and_recovered);
     HUSP_RUN(test_missing_chip_at_start_is_probed_again);
     HUSP_RUN(test_calibration_cases);
+    HUSP_RUN(test_sighup_with_a_bad_file_keeps_the_calibration);
     HUSP_RUN(test_raw_mode_and_stream_end);
     unlink(STREAM);
     unlink(OUT);
