@@ -298,3 +298,61 @@ def test_record_raw_samples_to_csv(tmp_path):
     assert len(data) >= 20
     assert np.allclose(data[:, 4:7].mean(axis=0), [0, 0, -9.80665], atol=0.02)  # level
     assert np.all(np.diff(data[:, -1]) >= 1)  # sequence numbers increase
+
+
+def _occupant(kind: str, path, tmp_path):
+    """Something at the --link path that must survive: returns a check that it is intact."""
+    if kind == "file":
+        path.write_text("precious")
+        return lambda: path.read_text() == "precious"
+    if kind == "directory":
+        path.mkdir()
+        (path / "inside").write_text("x")
+        return lambda: (path / "inside").read_text() == "x"
+    target = tmp_path / "data.txt"
+    target.write_text("precious")
+    path.symlink_to(target)
+    return lambda: os.readlink(path) == str(target) and target.read_text() == "precious"
+
+
+@pytest.mark.parametrize("kind", ["file", "directory", "link-to-a-file"])
+def test_pty_link_never_replaces_other_files(tmp_path, kind):
+    import subprocess
+    import sys
+
+    at = tmp_path / "probe"
+    intact = _occupant(kind, at, tmp_path)
+    # huspd itself: refuses with a clear error, exit status 2, PATH untouched.
+    p = subprocess.run(
+        [str(huspd_path()), "--emulator", "--no-calib", "--pty", "--pty-link", str(at)]
+        + ["--duration", "1"],
+        capture_output=True,
+        text=True,
+        timeout=10,
+    )
+    assert p.returncode == 2 and "not replaced" in p.stderr, p.stderr
+    assert intact()
+    # The Python virtual probe and `husp probe virtual --link`: the same rule.
+    with pytest.raises(RuntimeError, match="not replaced"):
+        VirtualProbe(pty_link=at).start()
+    assert intact()
+    cli = subprocess.run(
+        [sys.executable, "-m", "husp.cli", "probe", "virtual", "--link", str(at)],
+        capture_output=True,
+        text=True,
+        timeout=20,
+    )
+    assert cli.returncode == 2 and "not replaced" in cli.stderr, cli.stderr
+    assert intact()
+
+
+def test_pty_link_replaces_a_stale_pty_link(tmp_path):
+    at = tmp_path / "probe"
+    at.symlink_to("/dev/pts/99999")  # left by an earlier run that was killed
+    with VirtualProbe(pty_link=at) as probe:
+        assert os.readlink(at) == probe.port
+        with ProbeLink(str(at)) as link:
+            assert link.wait_for(wire.Hello, timeout=5) is not None
+        assert probe.stop() == 0
+    assert not os.path.lexists(at)  # our link, removed at exit
+    assert [p.name for p in tmp_path.iterdir()] == []  # no temporary link left behind

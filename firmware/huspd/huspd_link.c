@@ -9,6 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <time.h>
 #include <unistd.h>
@@ -83,6 +84,74 @@ int huspd_link_open_serial(HuspdLink *l, const char *path, int baud, char *err, 
     return 0;
 }
 
+static const char *file_kind(mode_t m)
+{
+    return S_ISREG(m) ? "a regular file" : S_ISDIR(m) ? "a directory" : S_ISFIFO(m) ? "a FIFO"
+         : S_ISCHR(m) ? "a character device" : S_ISBLK(m) ? "a block device"
+         : S_ISSOCK(m) ? "a socket" : "a special file";
+}
+
+/* Is path a symbolic link to a pseudo-terminal (/dev/pts/N)? Its target, if so. */
+static bool is_pty_link(const char *path, char *target, size_t cap)
+{
+    ssize_t n = readlink(path, target, cap - 1);
+    if (n < 0)
+        return false;
+    target[n] = '\0';
+    return strncmp(target, "/dev/pts/", 9) == 0;
+}
+
+/* Make path a symbolic link to the pty. Only a link to a pty (a stale one from an earlier
+ * run) is replaced; a file, a directory, anything else, or a link elsewhere is refused:
+ * --pty-link must never destroy data. The new link is made under a temporary name beside
+ * path and renamed over the old one (atomic: a host never sees path missing). */
+static int make_pty_link(const char *path, const char *pty, char *err, size_t errlen)
+{
+    struct stat st;
+    char old[256];
+    bool replace = false;
+    if (lstat(path, &st) == 0) {
+        if (!S_ISLNK(st.st_mode)) {
+            snprintf(err, errlen, "--pty-link %s: exists and is %s, not a link: not replaced",
+                     path, file_kind(st.st_mode));
+            return -1;
+        }
+        if (!is_pty_link(path, old, sizeof old)) {
+            snprintf(err, errlen,
+                     "--pty-link %s: a symbolic link to %s, not to a pseudo-terminal: "
+                     "not replaced", path, old);
+            return -1;
+        }
+        replace = true;
+    } else if (errno != ENOENT) {
+        snprintf(err, errlen, "--pty-link %s: %s", path, strerror(errno));
+        return -1;
+    }
+    if (!replace) {
+        /* Nothing there: symlink() itself refuses (EEXIST) if something appeared since. */
+        if (symlink(pty, path) != 0) {
+            snprintf(err, errlen, "cannot link %s -> %s: %s", path, pty, strerror(errno));
+            return -1;
+        }
+        return 0;
+    }
+    char tmp[300];
+    if ((size_t)snprintf(tmp, sizeof tmp, "%s.huspd-%ld", path, (long)getpid()) >= sizeof tmp) {
+        snprintf(err, errlen, "--pty-link %s: path too long", path);
+        return -1;
+    }
+    if (symlink(pty, tmp) != 0) {
+        snprintf(err, errlen, "cannot link %s -> %s: %s", tmp, pty, strerror(errno));
+        return -1;
+    }
+    if (rename(tmp, path) != 0) {
+        snprintf(err, errlen, "cannot rename %s to %s: %s", tmp, path, strerror(errno));
+        unlink(tmp);
+        return -1;
+    }
+    return 0;
+}
+
 int huspd_link_open_pty(HuspdLink *l, const char *symlink_path, char *err, size_t errlen)
 {
     link_reset(l, HUSPD_LINK_PTY);
@@ -105,10 +174,7 @@ int huspd_link_open_pty(HuspdLink *l, const char *symlink_path, char *err, size_
         return -1;
     }
     if (symlink_path && *symlink_path) {
-        unlink(symlink_path); /* a stale link from an earlier run */
-        if (symlink(l->path, symlink_path) != 0) {
-            snprintf(err, errlen, "cannot link %s -> %s: %s", symlink_path, l->path,
-                     strerror(errno));
+        if (make_pty_link(symlink_path, l->path, err, errlen) != 0) {
             huspd_link_close(l);
             return -1;
         }
@@ -237,7 +303,10 @@ void huspd_link_close(HuspdLink *l)
         close(l->fd);
     if (l->slave_fd >= 0)
         close(l->slave_fd);
-    if (l->symlink_path[0])
+    char target[256];
+    /* Only our own link: whatever replaced it meanwhile is not ours to delete. */
+    if (l->symlink_path[0] && is_pty_link(l->symlink_path, target, sizeof target) &&
+        strcmp(target, l->path) == 0)
         unlink(l->symlink_path);
     l->fd = -1;
     l->slave_fd = -1;

@@ -213,7 +213,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--rate", type=float, default=30.0, metavar="HZ", help="loop rate (30)")
     v.add_argument("--mode", choices=["attitude", "raw", "both"], default="attitude")
     v.add_argument("--calib", metavar="FILE", help="calibration file for the daemon")
-    v.add_argument("--link", metavar="PATH", help="also make PATH a symlink to the pty")
+    v.add_argument(
+        "--link",
+        metavar="PATH",
+        help="also make PATH a symlink to the pty (only a missing PATH or a stale link to "
+        "a pty is replaced; a file, a directory or another link there is an error)",
+    )
     v.add_argument("--log-level", default="warning", choices=["error", "warning", "info", "debug"])
     v.set_defaults(func=_virtual)
 

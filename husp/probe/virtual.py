@@ -18,6 +18,7 @@ from __future__ import annotations
 import os
 import select
 import signal
+import stat
 import subprocess
 import tempfile
 from pathlib import Path
@@ -31,6 +32,41 @@ STREAM_HEADER = "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
 def huspd_path() -> Path:
     """The daemon: $HUSPD, else build/firmware/huspd (`make firmware`)."""
     return Path(os.environ.get("HUSPD", firmware_build_dir() / "huspd"))
+
+
+def _kind(mode: int) -> str:
+    for test, name in (
+        (stat.S_ISREG, "a regular file"),
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
+        if test(mode):
+            return name
+    return "a special file"
+
+
+def check_pty_link(path: str | Path) -> None:
+    """Raise RuntimeError unless PATH may become the pty's symlink: nothing there, or a
+    symbolic link to a pseudo-terminal (a stale one from an earlier run). A file, a
+    directory or a link elsewhere is never replaced. huspd applies the same rule (and makes
+    the link atomically); checking here first gives the error before huspd starts."""
+    p = Path(path)
+    try:
+        st = p.lstat()
+    except FileNotFoundError:
+        return
+    if not stat.S_ISLNK(st.st_mode):
+        raise RuntimeError(
+            f"--link {p}: exists and is {_kind(st.st_mode)}, not a link: not replaced"
+        )
+    target = os.readlink(p)
+    if not target.startswith("/dev/pts/"):
+        raise RuntimeError(
+            f"--link {p}: a symbolic link to {target}, not to a pseudo-terminal: not replaced"
+        )
 
 
 def format_stream_line(t: float, gyr, acc, mag, euler_rad) -> str:
@@ -62,6 +98,8 @@ class VirtualProbe:
              sensor model's errors unless ideal=True); or
     live:    huspd reads lines from a pipe that feed()/feed_pose() write to.
     With none of them the probe lies still, level, pointing north.
+    pty_link: also make this path a symlink to the pty; only a missing path or a stale
+             link to a pty is replaced (a file, a directory or another link: RuntimeError).
     """
 
     def __init__(
@@ -117,6 +155,8 @@ class VirtualProbe:
     def start(self, timeout: float = 10.0) -> VirtualProbe:
         if not self.huspd.exists():
             raise FileNotFoundError(f"{self.huspd} not found: run `make firmware`")
+        if self.pty_link:
+            check_pty_link(self.pty_link)
         if self.profile:
             self._tmp = tempfile.TemporaryDirectory(prefix="husp-virtual-")
             self.stream = export_profile(

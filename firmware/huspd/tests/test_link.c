@@ -1,10 +1,13 @@
 /* The line to the host on a real pseudo-terminal: termios raw mode (every byte value passes
- * unchanged, no echo), the daemon's own pty, whole-frame drops under back-pressure. */
+ * unchanged, no echo), the daemon's own pty, whole-frame drops under back-pressure, and
+ * --pty-link replacing only a link to a pty. */
 #define _DEFAULT_SOURCE
 #define _XOPEN_SOURCE 600
+#include <errno.h>
 #include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -122,9 +125,87 @@ static void test_daemon_pty_and_back_pressure(void)
     HUSP_CHECK(access(link_path, F_OK) != 0); /* symlink removed */
 }
 
+static bool file_is(const char *path, const char *content)
+{
+    char buf[64] = {0};
+    int fd = open(path, O_RDONLY);
+    if (fd < 0)
+        return false;
+    ssize_t n = read(fd, buf, sizeof buf - 1);
+    close(fd);
+    return n == (ssize_t)strlen(content) && strcmp(buf, content) == 0;
+}
+
+/* --pty-link never destroys what is at PATH: a regular file, a directory, a FIFO or a link
+ * to anything but a pty is refused with a clear error and left as it was; only a stale
+ * link to a pty is replaced; at close only our own link is removed. */
+static void test_pty_link_replaces_only_a_pty_link(void)
+{
+    char dir[] = "/tmp/husp_ptylink_XXXXXX";
+    HUSP_CHECK(mkdtemp(dir) != NULL);
+    char at[128], data[128], sub[128], fifo[128], other[128];
+    snprintf(at, sizeof at, "%s/probe", dir);
+    snprintf(data, sizeof data, "%s/data.txt", dir);
+    snprintf(sub, sizeof sub, "%s/sub", dir);
+    snprintf(fifo, sizeof fifo, "%s/fifo", dir);
+    snprintf(other, sizeof other, "%s/other", dir);
+    HuspdLink l;
+    char err[300];
+    /* A regular file. */
+    int fd = open(at, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    HUSP_CHECK(fd >= 0 && write(fd, "precious", 8) == 8);
+    close(fd);
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) != 0);
+    HUSP_CHECK(strstr(err, "a regular file") != NULL && strstr(err, "not replaced") != NULL);
+    HUSP_CHECK(file_is(at, "precious"));
+    HUSP_CHECK(l.fd < 0 && l.slave_fd < 0);
+    HUSP_CHECK(rename(at, data) == 0);
+    /* A directory, a FIFO. */
+    HUSP_CHECK(mkdir(at, 0700) == 0);
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) != 0);
+    HUSP_CHECK(strstr(err, "a directory") != NULL);
+    HUSP_CHECK(rename(at, sub) == 0);
+    HUSP_CHECK(mkfifo(at, 0600) == 0);
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) != 0);
+    HUSP_CHECK(strstr(err, "a FIFO") != NULL);
+    HUSP_CHECK(rename(at, fifo) == 0);
+    /* A link to a regular file: neither the link nor its file is touched. */
+    HUSP_CHECK(symlink(data, at) == 0);
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) != 0);
+    HUSP_CHECK(strstr(err, "not to a pseudo-terminal") != NULL);
+    char target[256] = {0};
+    HUSP_CHECK(readlink(at, target, sizeof target - 1) > 0 && strcmp(target, data) == 0);
+    HUSP_CHECK(file_is(data, "precious"));
+    HUSP_CHECK(unlink(at) == 0);
+    /* A stale link to a pty from an earlier run: replaced (renamed over, no temp left). */
+    HUSP_CHECK(symlink("/dev/pts/99999", at) == 0);
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) == 0);
+    memset(target, 0, sizeof target);
+    HUSP_CHECK(readlink(at, target, sizeof target - 1) > 0 && strcmp(target, l.path) == 0);
+    char tmp[300];
+    snprintf(tmp, sizeof tmp, "%s.huspd-%ld", at, (long)getpid());
+    HUSP_CHECK(access(tmp, F_OK) != 0);
+    huspd_link_close(&l);
+    HUSP_CHECK(access(at, F_OK) != 0 && errno == ENOENT); /* our link, removed */
+    /* Replaced by a file while running: not ours any more, not deleted at close. */
+    HUSP_CHECK(huspd_link_open_pty(&l, at, err, sizeof err) == 0);
+    fd = open(other, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    HUSP_CHECK(fd >= 0 && write(fd, "mine", 4) == 4);
+    close(fd);
+    HUSP_CHECK(rename(other, at) == 0);
+    huspd_link_close(&l);
+    HUSP_CHECK(file_is(at, "mine"));
+    unlink(at);
+    unlink(data);
+    unlink(fifo);
+    rmdir(sub);
+    rmdir(dir);
+}
+
 int main(void)
 {
     HUSP_RUN(test_termios_raw_mode);
     HUSP_RUN(test_daemon_pty_and_back_pressure);
+    HUSP_RUN(test_pty_link_replaces_only_a_pty_link);
     return husp_test_report();
 }
