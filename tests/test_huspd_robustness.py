@@ -178,11 +178,17 @@ def _write_calibration(path: Path, date: str) -> None:
     tmp.replace(path)
 
 
-def _hup_and_wait(p: subprocess.Popen, out: Path, n_cal: int) -> list[wire.Message]:
+def _hup_and_wait(p: subprocess.Popen, out: Path, n_cal: int) -> None:
+    """SIGHUP, then wait for the reload's CALIBRATION frame and 10 ATTITUDE frames after it."""
     p.send_signal(signal.SIGHUP)
-    msgs = _wait_for_frames(out, wire.Calibration, n_cal)
-    time.sleep(0.3)  # a few ATTITUDE frames after the reload
-    return msgs
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end:
+        msgs = _frames(out)
+        cal_at = [i for i, m in enumerate(msgs) if isinstance(m, wire.Calibration)]
+        if len(cal_at) >= n_cal:
+            if sum(isinstance(m, wire.Attitude) for m in msgs[cal_at[n_cal - 1] :]) >= 10:
+                return
+        time.sleep(0.05)
 
 
 def test_sighup_with_a_corrupt_file_keeps_the_calibration(tmp_path):
@@ -190,7 +196,7 @@ def test_sighup_with_a_corrupt_file_keeps_the_calibration(tmp_path):
     _write_calibration(cal, "2026-12-12T10:00:00Z")
     p, out, log = _start(tmp_path, "--calib", str(cal))
     try:
-        assert _wait_for_frames(out, wire.Attitude, 5)
+        assert _wait_for_frames(out, wire.Attitude, 10)
         data = bytearray(cal.read_bytes())
         data[40] ^= 0x01  # one flipped bit: the CRC no longer matches
         cal.write_bytes(bytes(data))
@@ -218,7 +224,7 @@ def test_sighup_with_a_corrupt_file_keeps_the_calibration(tmp_path):
             assert st.status & wire.Status.CALIBRATED
             assert bool(st.status & wire.Status.CALIB_REJECTED) == rejected[k]
         att = [m for m in msgs[i:end] if isinstance(m, wire.Attitude)]
-        assert len(att) >= 5
+        assert len(att) >= 10
         assert all(m.status & wire.Status.CALIBRATED for m in att)
         assert all(bool(m.status & wire.Status.CALIB_REJECTED) == rejected[k] for m in att)
     text = log.read_text()
