@@ -16,6 +16,9 @@
 #define INIT_RETRY_NS (1 * NS_PER_S) /* a missing or failed chip is probed again each second */
 /* |field| this far from the reference magnitude: the magnetometer is disturbed. */
 #define MAG_DISTURBANCE_REL 0.25f
+/* Motion stream: bytes read at most per tick (16 KiB: over 100 lines, far more than any
+ * pose source sends per tick; a full pipe is drained within a few ticks). */
+#define STREAM_TICK_BYTES (16u * 1024u)
 
 static int64_t seconds_ns(double s) { return (int64_t)(s * (double)NS_PER_S + 0.5); }
 
@@ -108,31 +111,10 @@ static void send_calibration(Huspd *d)
 static void init_sensor(Huspd *d, int64_t now_ns);
 static void apply_faults(Huspd *d, double t_s);
 
-void huspd_load_calibration(Huspd *d)
+/* The filter's parameters and state for the calibration in d->cal: the covariances from
+ * the measured noise at rest (the paper's method); the filter starts again. */
+static void init_filter(Huspd *d)
 {
-    husp_calib_identity(&d->cal);
-    d->calibrated = false;
-    d->calib_rejected = false;
-    if (!d->opt.calib_path) {
-        HLOG_I("calibration: none (--no-calib): running uncalibrated");
-    } else if (access(d->opt.calib_path, F_OK) != 0) {
-        HLOG_W("calibration: %s not found: running UNCALIBRATED (run the calibration first)",
-               d->opt.calib_path);
-    } else {
-        char err[256];
-        HuspCalibration cal;
-        if (husp_calib_load(d->opt.calib_path, &cal, err, sizeof err) == 0) {
-            d->cal = cal;
-            d->calibrated = true;
-            HLOG_I("calibration: %s loaded (probe %s, %s, parts%s%s%s)", d->opt.calib_path,
-                   cal.probe_id, cal.date, cal.parts & HUSP_CAL_GYRO ? " gyro" : "",
-                   cal.parts & HUSP_CAL_ACC ? " acc" : "", cal.parts & HUSP_CAL_MAG ? " mag" : "");
-        } else {
-            d->calib_rejected = true;
-            HLOG_E("calibration: %s refused: %s; running UNCALIBRATED", d->opt.calib_path, err);
-        }
-    }
-    /* The filter's covariances from the measured noise at rest (the paper's method). */
     husp_fusion_default_params(&d->fparams);
     d->fparams.variant = d->opt.variant;
     if (d->calibrated && (d->cal.parts & HUSP_CAL_GYRO)) {
@@ -147,6 +129,47 @@ void huspd_load_calibration(Huspd *d)
     }
     husp_fusion_init(&d->fusion, &d->fparams);
     d->have_last_sample = false;
+}
+
+void huspd_load_calibration(Huspd *d)
+{
+    const char *path = d->opt.calib_path;
+    const bool exists = path && access(path, F_OK) == 0;
+    char err[256];
+    HuspCalibration cal;
+    if (exists && husp_calib_load(path, &cal, err, sizeof err) == 0) {
+        d->cal = cal;
+        d->calibrated = true;
+        d->calib_rejected = false;
+        HLOG_I("calibration: %s loaded (probe %s, %s, parts%s%s%s)", path, cal.probe_id,
+               cal.date, cal.parts & HUSP_CAL_GYRO ? " gyro" : "",
+               cal.parts & HUSP_CAL_ACC ? " acc" : "", cal.parts & HUSP_CAL_MAG ? " mag" : "");
+        init_filter(d);
+        return;
+    }
+    if (path && d->calibrated) {
+        /* A reload (SIGHUP) without a good file keeps the calibration in use, filter state
+         * included: dropping a good calibration for a damaged or vanished file would leave
+         * the probe uncalibrated until someone notices. CALIB_REJECTED tells the host. */
+        if (!exists)
+            snprintf(err, sizeof err, "%s not found", path);
+        d->calib_rejected = true;
+        HLOG_E("calibration: %s; keeping the calibration in use (probe %s, %s)", err,
+               d->cal.probe_id, d->cal.date);
+        return;
+    }
+    if (!path) {
+        HLOG_I("calibration: none (--no-calib): running uncalibrated");
+    } else if (!exists) {
+        HLOG_W("calibration: %s not found: running UNCALIBRATED (run the calibration first)",
+               path);
+    } else {
+        HLOG_E("calibration: %s; running UNCALIBRATED", err);
+    }
+    d->calib_rejected = exists;
+    husp_calib_identity(&d->cal);
+    d->calibrated = false;
+    init_filter(d);
 }
 
 static bool is_live_stream(const char *path)
@@ -353,19 +376,35 @@ static void drive_emulator(Huspd *d, double t_s)
         return;
     }
     if (d->stream_live) {
-        /* Live: every complete line now available, latest pose wins; t_s column ignored. */
+        /* Live: the complete lines now available, latest pose wins; t_s column ignored.
+         * At most STREAM_TICK_BYTES a tick, and not after a stop request: a source that
+         * always has data (a character device, a fast writer) must not hold the loop. */
         HuspMotionRecord rec;
-        int r, guard = 10000;
-        while (guard-- > 0 && (r = husp_motion_stream_next(&d->stream, &rec)) == HUSP_MS_RECORD)
+        int r = HUSP_MS_AGAIN;
+        const uint64_t start = d->stream.bytes_read;
+        while (!d->stop && d->stream.bytes_read - start < STREAM_TICK_BYTES &&
+               (r = husp_motion_stream_next(&d->stream, &rec)) == HUSP_MS_RECORD)
             husp_emu_set_input(&d->emu, rec.gyr, rec.acc, rec.mag);
-        if (guard > 0 && r == HUSP_MS_EOF) {
+        if (r == HUSP_MS_EOF) {
             HLOG_I("motion stream: live input closed after %u lines; holding the last pose",
                    d->stream.records);
+            d->stream_ended = true;
+        } else if (r == HUSP_MS_ERROR) {
+            HLOG_E("motion stream: %s; holding the last pose", d->stream.error);
             d->stream_ended = true;
         }
         husp_emu_set_time(&d->emu, t_s);
     } else {
-        int r = husp_motion_stream_drive(&d->stream, &d->emu, t_s);
+        /* A file: drive() stops at the reader's per-call budget when lines without a
+         * record (comments, garbage) fill it; read on up to STREAM_TICK_BYTES a tick so
+         * the records behind them are applied at their time. */
+        const uint64_t start = d->stream.bytes_read;
+        int r;
+        do
+            r = husp_motion_stream_drive(&d->stream, &d->emu, t_s);
+        while (r >= 0 && d->stream.budget_used && !d->stop &&
+               d->stream.bytes_read - start < STREAM_TICK_BYTES);
+        husp_emu_set_time(&d->emu, t_s); /* the tick's time even if the budget ran out */
         if (r == HUSP_MS_EOF || r == HUSP_MS_ERROR) {
             if (r == HUSP_MS_ERROR)
                 HLOG_E("motion stream: %s", d->stream.error);
@@ -377,9 +416,14 @@ static void drive_emulator(Huspd *d, double t_s)
                 d->finished = true;
         }
     }
-    if (d->stream.bad_lines && d->stream.last_bad_line) {
-        HLOG_W("motion stream: line %u skipped: %s", d->stream.last_bad_line, d->stream.error);
+    /* Bad lines: the first one, then at most one line per 10 s (a garbage source would
+     * otherwise fill the log). */
+    if (d->stream.bad_lines && d->stream.last_bad_line &&
+        (d->bad_lines_logged == 0 || t_s - d->bad_line_log_s >= 10.0)) {
+        HLOG_W("motion stream: %s (%u bad lines so far)", d->stream.error, d->stream.bad_lines);
         d->stream.last_bad_line = 0;
+        d->bad_lines_logged = d->stream.bad_lines;
+        d->bad_line_log_s = t_s;
     }
 }
 
@@ -450,6 +494,17 @@ static bool mag_disturbed(const Huspd *d, const float mag[3])
     return ref > 0.0f && fabsf(m - ref) > MAG_DISTURBANCE_REL * ref;
 }
 
+/* The flags that follow the daemon's state, not the sample. */
+static void update_state_flags(Huspd *d)
+{
+    d->flags = (d->flags & ~(uint32_t)(HUSP_ST_CALIBRATED | HUSP_ST_CALIB_REJECTED |
+                                       HUSP_ST_RAW_MODE | HUSP_ST_EMULATOR)) |
+               (d->calibrated ? HUSP_ST_CALIBRATED : 0u) |
+               (d->calib_rejected ? HUSP_ST_CALIB_REJECTED : 0u) |
+               (d->mode != HUSP_MODE_ATTITUDE ? HUSP_ST_RAW_MODE : 0u) |
+               (d->opt.emulator ? HUSP_ST_EMULATOR : 0u);
+}
+
 void huspd_tick(Huspd *d, int64_t now_ns)
 {
     read_commands(d, now_ns);
@@ -457,12 +512,7 @@ void huspd_tick(Huspd *d, int64_t now_ns)
         drive_emulator(d, (double)(now_ns - d->t0_ns) / (double)NS_PER_S);
 
     d->flags &= ~(uint32_t)(HUSP_ST_MAG_VALID | HUSP_ST_MAG_DISTURBANCE);
-    d->flags = (d->flags & ~(uint32_t)(HUSP_ST_CALIBRATED | HUSP_ST_CALIB_REJECTED |
-                                       HUSP_ST_RAW_MODE | HUSP_ST_EMULATOR)) |
-               (d->calibrated ? HUSP_ST_CALIBRATED : 0u) |
-               (d->calib_rejected ? HUSP_ST_CALIB_REJECTED : 0u) |
-               (d->mode != HUSP_MODE_ATTITUDE ? HUSP_ST_RAW_MODE : 0u) |
-               (d->opt.emulator ? HUSP_ST_EMULATOR : 0u);
+    update_state_flags(d);
 
     HuspMpu9150Sample s;
     memset(&s, 0, sizeof s);
@@ -577,13 +627,17 @@ int huspd_run(Huspd *d)
             break;
         if (d->ticker.deadline_ns >= end_ns)
             break;
+        int64_t now = d->clock.now_ns(d->clock.ctx);
         if (d->reload) {
             d->reload = 0;
             HLOG_I("SIGHUP: reloading the calibration");
             huspd_load_calibration(d);
             send_calibration(d);
+            /* The outcome at once (CALIBRATED, CALIB_REJECTED), not at the next period. */
+            update_state_flags(d);
+            send_status(d, now);
+            d->next_status_ns = now + seconds_ns(d->opt.status_interval_s);
         }
-        int64_t now = d->clock.now_ns(d->clock.ctx);
         huspd_tick(d, now);
         uint32_t missed;
         int64_t done = d->clock.now_ns(d->clock.ctx);
