@@ -93,7 +93,7 @@ def _monitor(args: argparse.Namespace) -> int:
                     print(
                         f"HELLO probe {m.serial} firmware {m.firmware_version} protocol "
                         f"{m.protocol_version} {m.sample_rate_hz:g} Hz "
-                        f"mode {wire.Mode(m.mode).name}"
+                        f"mode {wire.mode_name(m.mode)}"
                     )
                 elif isinstance(m, wire.Attitude | wire.RawSample):
                     last = m

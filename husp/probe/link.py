@@ -23,6 +23,8 @@ class LinkStats:
 
     frames: int = 0
     dropped: int = 0
+    duplicates: int = 0  # frames with the same number as the one before (not losses)
+    resyncs: int = 0  # frames numbered behind the one before: the count re-based
     bytes_read: int = 0
     by_type: Counter = field(default_factory=Counter)
     decoder: wire.DecoderStats = field(default_factory=wire.DecoderStats)
@@ -35,6 +37,8 @@ class LinkStats:
         return {
             "frames": self.frames,
             "dropped": self.dropped,
+            "duplicates": self.duplicates,
+            "resyncs": self.resyncs,
             "bytes_read": self.bytes_read,
             "by_type": dict(self.by_type),
             **{f"decoder_{k}": v for k, v in self.decoder.as_dict().items()},
@@ -96,6 +100,8 @@ class ProbeLink:
             self.stats.frames += 1
             self.stats.by_type[m.TYPE.name] += 1
             self.stats.dropped += self._tracker.update(m)
+            self.stats.duplicates = self._tracker.duplicates
+            self.stats.resyncs = self._tracker.resyncs
             if isinstance(m, wire.Hello):
                 self.hello = m
             elif isinstance(m, wire.Calibration):

@@ -19,6 +19,7 @@ import os
 import select
 import signal
 import subprocess
+import sys
 import tempfile
 from pathlib import Path
 from typing import IO
@@ -26,6 +27,26 @@ from typing import IO
 from husp.paths import firmware_build_dir
 
 STREAM_HEADER = "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
+
+
+def _die_with_parent():
+    """A preexec_fn that makes the child get SIGTERM when this process ends, however it
+    ends (SIGKILL included): a daemon must not outlive the server that started it.
+    Linux's PR_SET_PDEATHSIG fires when the *thread* that forked ends; the server starts
+    huspd from its executor's threads, which live as long as the event loop."""
+    if not sys.platform.startswith("linux"):
+        return None
+    import ctypes
+
+    prctl = ctypes.CDLL(None, use_errno=True).prctl  # looked up before the fork
+    parent = os.getpid()
+
+    def preexec() -> None:
+        prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        if os.getppid() != parent:  # the parent already died before prctl: end too
+            os._exit(1)
+
+    return preexec
 
 
 def huspd_path() -> Path:
@@ -129,6 +150,7 @@ class VirtualProbe:
             stderr=self.stderr,
             text=True,
             bufsize=1,
+            preexec_fn=_die_with_parent(),
         )
         # huspd prints the pty path as its first line on stdout once the pty exists.
         assert self.process.stdout is not None

@@ -61,6 +61,14 @@ class Mode(enum.IntEnum):
     BOTH = 2
 
 
+def mode_name(mode: int) -> str:
+    """'ATTITUDE', 'RAW', 'BOTH', or 'unknown (N)' for a mode byte this host does not know."""
+    try:
+        return Mode(mode).name
+    except ValueError:
+        return f"unknown ({mode})"
+
+
 class CalParts(enum.IntFlag):
     """CALIBRATION.parts: the same bits as the calibration file's parts."""
 
@@ -426,10 +434,17 @@ class Decoder:
 @dataclass
 class SequenceTracker:
     """Counts frames lost between the ones received, from gaps in the sequence numbers
-    (modulo 65536). A HELLO with seq 0 marks a restart of the sender: no drops counted."""
+    (modulo 65536). A HELLO with seq 0 marks a restart of the sender: no drops counted.
+    A frame that does not move the count forward — the same number again (a duplicated
+    frame) or one behind (a stale frame, a restart without its HELLO) — is not half the
+    sequence space lost: it is counted in `duplicates` or `resyncs` and the count re-bases
+    on it. So a gap counts as loss only when it is shorter than half the space (32767
+    frames, minutes of streaming), which a serial line cannot otherwise tell apart."""
 
     received: int = 0
     dropped: int = 0
+    duplicates: int = 0
+    resyncs: int = 0
     last: int | None = None
 
     def update(self, msg: Message) -> int:
@@ -439,6 +454,12 @@ class SequenceTracker:
         restart = isinstance(msg, Hello) and msg.seq == 0
         if self.last is not None and not restart:
             gap = (msg.seq - self.last - 1) % SEQ_MODULO
+            if gap == SEQ_MODULO - 1:
+                self.duplicates += 1
+                gap = 0
+            elif gap >= SEQ_MODULO // 2:
+                self.resyncs += 1
+                gap = 0
             self.dropped += gap
         self.last = msg.seq
         return gap

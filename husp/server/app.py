@@ -12,19 +12,22 @@ flight is never sent (newest wins, nothing queues).
 
 import asyncio
 import collections
+import contextlib
+import functools
 import json
 import logging
 import math
 import time
 from pathlib import Path
 
-from aiohttp import WSMsgType, web
+from aiohttp import WSCloseCode, WSMsgType, web
 
 from husp import REPO_ROOT
 from husp.server.frames import encode_frame
+from husp.server.jsonsafe import dumps
 from husp.server.library import CaseLibrary
 from husp.server.pose import Pose, PoseSlot
-from husp.server.sources import ManualSource, Recorder, Source
+from husp.server.sources import ManualSource, Recorder, Source, new_recorder
 
 log = logging.getLogger("husp.server")
 
@@ -33,6 +36,12 @@ ACK_TIMEOUT_S = 0.25  # a page that stops acknowledging (hidden tab) still gets 
 MAX_MESSAGE_BYTES = 64 * 1024
 STATUS_PERIOD_S = 0.5
 LATENCY_KEEP = 20000
+# One page's messages are handled at most MESSAGE_RATE a second (bursts of MESSAGE_BURST):
+# a page sends about 200 a second (ack + drawn per frame, pad and key moves, pings); a
+# flooding client is then read no faster, so the other pages keep their share of the loop.
+MESSAGE_RATE = 1000.0
+MESSAGE_BURST = 200
+WS_CLOSE_TIMEOUT_S = 2.0  # how long a closing page may take to answer the close frame
 
 HUB = web.AppKey("hub", object)
 WEB_DIR = web.AppKey("web_dir", Path)
@@ -77,16 +86,25 @@ class Hub:
         self.latency_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_KEEP)
         self.server_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_KEEP)
         self.clients: set[Client] = set()
+        self.recording_error: str | None = None
         self.rejected = 0
         self.ack_timeout_s = ACK_TIMEOUT_S
+        self.message_rate, self.message_burst = MESSAGE_RATE, MESSAGE_BURST
         self._render_cache: dict = {}
         self._render_lock = asyncio.Lock()
+        # one source switch at a time (and none after stop): two pages switching at once
+        # must not leave a source running that the hub no longer holds
+        self._source_lock = asyncio.Lock()
+        self._stopped = False
+        self._tasks: set[asyncio.Task] = set()
 
     async def start(self) -> None:
         await self.set_source(self.source_spec)
 
     async def stop(self) -> None:
-        await self._stop_source()
+        async with self._source_lock:
+            self._stopped = True
+            await self._stop_source()
         self.stop_recording()
 
     async def _stop_source(self) -> None:
@@ -102,10 +120,16 @@ class Hub:
     async def set_source(self, spec: str, trusted: bool = True) -> None:
         """Switch the pose source. `trusted` (the command line) may name any replay file;
         a page may only pick recordings in the recordings folder and listed serial ports."""
-        new = self.source_factory(spec, self.slot, trusted)  # ValueError on a bad spec
-        await self._stop_source()
-        self.source, self.source_spec = new, spec
-        self._source_task = asyncio.create_task(self._run_source(new))
+        async with self._source_lock:
+            if self._stopped:
+                raise ValueError("the server is stopping")
+            # building a source may read a long recording or list the ports: off the loop
+            loop = asyncio.get_running_loop()
+            build = functools.partial(self.source_factory, spec, self.slot, trusted)
+            new = await loop.run_in_executor(None, build)  # ValueError on a bad spec
+            await self._stop_source()
+            self.source, self.source_spec = new, spec
+            self._source_task = asyncio.create_task(self._run_source(new))
         log.info("pose source: %s", new.label)
 
     async def _run_source(self, source: Source) -> None:
@@ -118,25 +142,56 @@ class Hub:
             source.state, source.detail = "failed", str(e)
 
     def start_recording(self) -> Path:
+        """A new recording (OSError if it cannot even start: the page is told)."""
         self.stop_recording()
-        name = time.strftime("session-%Y%m%d-%H%M%S.jsonl")
-        self.recorder = Recorder(self.recordings_dir / name)
+        self.recording_error = None
+        try:
+            self.recorder = new_recorder(self.recordings_dir, on_error=self._recording_failed)
+        except OSError as e:
+            self.recording_error = f"cannot record: {e.strerror or e}"
+            raise
         self.slot.listeners.append(self.recorder.write)
         log.info("recording poses to %s", self.recorder.path)
         return self.recorder.path
 
     def stop_recording(self) -> None:
-        if self.recorder is not None:
-            self.slot.listeners.remove(self.recorder.write)
-            self.recorder.close()
-            log.info("recorded %d poses to %s", self.recorder.count, self.recorder.path)
+        rec, self.recorder = self.recorder, None
+        if rec is None:
+            return
+        with contextlib.suppress(ValueError):
+            self.slot.listeners.remove(rec.write)
+        rec.close()  # never raises: a failure is in rec.error
+        if rec.error is None:
+            log.info("recorded %d poses to %s", rec.kept, rec.path)
+        else:
+            self._recording_failed(rec)
+
+    def _recording_failed(self, rec: Recorder) -> None:
+        """The disk filled (or failed) while recording: stop it, keep the file, tell the
+        pages. The pose source goes on."""
+        if rec is self.recorder:
             self.recorder = None
+            with contextlib.suppress(ValueError):
+                self.slot.listeners.remove(rec.write)
+        self.recording_error = f"recording stopped: {rec.error}; {rec.kept} poses kept"
+        try:
+            asyncio.get_running_loop()
+        except RuntimeError:
+            return
+        self._spawn(broadcast(self, {"type": "error", "message": self.recording_error}))
+        self._spawn(broadcast(self, self.status()))
+
+    def _spawn(self, coro) -> None:
+        task = asyncio.create_task(coro)
+        self._tasks.add(task)  # held until done: the loop keeps only weak references
+        task.add_done_callback(self._tasks.discard)
 
     def status(self) -> dict:
         return {
             "type": "status",
             "source": self.source.status(),
             "recording": str(self.recorder.path.name) if self.recorder else None,
+            "recording_error": self.recording_error,
             "clients": len(self.clients),
             "rejected_messages": self.rejected,
         }
@@ -201,7 +256,7 @@ class Client:
 
     async def send_json(self, obj: dict) -> None:
         if not self.ws.closed:
-            await self.ws.send_str(json.dumps(obj, separators=(",", ":")))
+            await self.ws.send_str(dumps(obj))
 
     async def sender(self) -> None:
         last_seq = -1
@@ -332,7 +387,7 @@ class Client:
             raise MessageError("'spec' must be a string")
         try:
             await self.hub.set_source(spec, trusted=False)
-        except ValueError as e:
+        except (ValueError, OSError) as e:
             raise MessageError(str(e)) from None
         await broadcast(self.hub, self.hub.status())
 
@@ -341,20 +396,59 @@ class Client:
         if not isinstance(on, bool):
             raise MessageError("'on' must be true or false")
         if on:
-            self.hub.start_recording()
+            try:
+                self.hub.start_recording()
+            except OSError:
+                await broadcast(self.hub, self.hub.status())
+                raise MessageError(self.hub.recording_error) from None
         else:
             self.hub.stop_recording()
         await broadcast(self.hub, self.hub.status())
 
 
 async def broadcast(hub: Hub, obj: dict) -> None:
-    text = json.dumps(obj, separators=(",", ":"))
+    text = dumps(obj)
     for c in list(hub.clients):
         if not c.ws.closed:
             try:
                 await c.ws.send_str(text)
             except ConnectionError:
                 pass
+
+
+class TokenBucket:
+    """`rate` events a second on average, `burst` at once: take() is the wait (s) before
+    the next event may go ahead."""
+
+    def __init__(self, rate: float, burst: float) -> None:
+        self.rate, self.burst = rate, burst
+        self.tokens = float(burst)
+        self._t = time.monotonic()
+
+    def take(self) -> float:
+        now = time.monotonic()
+        self.tokens = min(self.burst, self.tokens + (now - self._t) * self.rate)
+        self._t = now
+        self.tokens -= 1.0
+        return 0.0 if self.tokens >= 0 else -self.tokens / self.rate
+
+
+class LogLimiter:
+    """A page's rejected messages go to the log at most 10 at once, then one each 5 s;
+    the next line says how many were left out (they are all counted in the status)."""
+
+    def __init__(self, burst: int = 10, every_s: float = 5.0) -> None:
+        self._bucket = TokenBucket(1.0 / every_s, burst)
+        self.suppressed = 0
+
+    def note(self) -> str | None:
+        """None: do not log this one; else a suffix ('' or the count left out)."""
+        if self._bucket.take() > 0:
+            self._bucket.tokens += 1.0  # a refused line costs nothing
+            self.suppressed += 1
+            return None
+        n, self.suppressed = self.suppressed, 0
+        return f" ({n} more not logged)" if n else ""
 
 
 def origin_allowed(request: web.Request) -> bool:
@@ -372,10 +466,20 @@ async def ws_handler(request: web.Request) -> web.StreamResponse:
     hub: Hub = request.app[HUB]
     if not origin_allowed(request):
         log.warning("refused WebSocket from origin %r", request.headers.get("Origin"))
-        return web.json_response({"error": "origin not allowed"}, status=403)
-    ws = web.WebSocketResponse(heartbeat=10.0, max_msg_size=MAX_MESSAGE_BYTES)
+        return json_response({"error": "origin not allowed"}, status=403)
+    ws = web.WebSocketResponse(
+        heartbeat=10.0, max_msg_size=MAX_MESSAGE_BYTES, timeout=WS_CLOSE_TIMEOUT_S
+    )
     await ws.prepare(request)
     client = Client(hub, ws, request.remote or "?")
+    budget = TokenBucket(hub.message_rate, hub.message_burst)
+    quiet = LogLimiter()
+
+    def warn(text: str, *args, exc: bool = False) -> None:
+        suffix = quiet.note()
+        if suffix is not None:
+            (log.exception if exc else log.warning)(text + "%s", *args, suffix)
+
     hub.clients.add(client)
     await client.send_json(
         {"type": "hello", "version": PROTOCOL_VERSION, "cases": hub.library.summaries()}
@@ -389,18 +493,22 @@ async def ws_handler(request: web.Request) -> web.StreamResponse:
                     await client.handle(msg.data)
                 except MessageError as e:
                     hub.rejected += 1
-                    log.warning("rejected message from %s: %s", client.peer, e)
+                    warn("rejected message from %s: %s", client.peer, e)
                     await client.send_json({"type": "error", "message": str(e)})
                 except Exception as e:  # a bug met by one message must not end the session
                     hub.rejected += 1
-                    log.exception("message from %s failed", client.peer)
+                    warn("message from %s failed", client.peer, exc=True)
                     await client.send_json({"type": "error", "message": f"failed: {e}"})
             elif msg.type == WSMsgType.BINARY:
                 hub.rejected += 1
-                log.warning("rejected binary message from %s", client.peer)
+                warn("rejected binary message from %s", client.peer)
                 await client.send_json({"type": "error", "message": "binary messages not accepted"})
             elif msg.type == WSMsgType.ERROR:
                 log.warning("WebSocket error from %s: %s", client.peer, ws.exception())
+            # Fairness: aiohttp hands out messages already buffered without yielding, so a
+            # flooding client would hold the loop. Yield after every message, and past the
+            # budget wait: this client's socket is then read no faster (TCP pushes back).
+            await asyncio.sleep(budget.take())
     finally:
         sender.cancel()
         hub.clients.discard(client)
@@ -415,6 +523,11 @@ async def status_loop(app: web.Application) -> None:
 
 
 # --- HTTP ---------------------------------------------------------------------------
+
+
+def json_response(obj, status: int = 200) -> web.Response:
+    """A JSON answer without NaN/Infinity (husp.server.jsonsafe)."""
+    return web.json_response(obj, status=status, dumps=dumps)
 
 
 def safe_join(root: Path, rel: str) -> Path | None:
@@ -447,11 +560,11 @@ async def static_handler(request: web.Request) -> web.StreamResponse:
 
 
 async def api_status(request: web.Request) -> web.Response:
-    return web.json_response(request.app[HUB].status())
+    return json_response(request.app[HUB].status())
 
 
 async def api_cases(request: web.Request) -> web.Response:
-    return web.json_response({"cases": request.app[HUB].library.summaries()})
+    return json_response({"cases": request.app[HUB].library.summaries()})
 
 
 def _case(request: web.Request):
@@ -467,14 +580,14 @@ def _case(request: web.Request):
 
 
 async def api_case(request: web.Request) -> web.Response:
-    return web.json_response(_case(request).describe())
+    return json_response(_case(request).describe())
 
 
 async def api_anatomy(request: web.Request) -> web.Response:
     case = _case(request)
     loop = asyncio.get_running_loop()
     index = await loop.run_in_executor(None, case.anatomy_index)
-    return web.json_response(index)
+    return json_response(index)
 
 
 async def api_anatomy_mesh(request: web.Request) -> web.Response:
@@ -502,7 +615,7 @@ async def api_latency(request: web.Request) -> web.Response:
     if request.method == "POST":
         hub.latency_ms.clear()
         hub.server_ms.clear()
-    return web.json_response(hub.latency_summary())
+    return json_response(hub.latency_summary())
 
 
 async def api_ports(request: web.Request) -> web.Response:
@@ -510,7 +623,7 @@ async def api_ports(request: web.Request) -> web.Response:
 
     ports = [{"device": p.device, "description": p.description} for p in list_ports.comports()]
     recs = sorted(p.name for p in request.app[HUB].recordings_dir.glob("*.jsonl"))
-    return web.json_response({"ports": ports, "recordings": recs})
+    return json_response({"ports": ports, "recordings": recs})
 
 
 LOOPBACK_NAMES = {"127.0.0.1", "localhost", "::1", "[::1]"}
@@ -530,7 +643,13 @@ async def security_headers(request: web.Request, handler):
     # server was started for remote use).
     if request.app[CHECK_HOST] and host_name(request.headers.get("Host", "")) not in LOOPBACK_NAMES:
         log.warning("refused request for host %r", request.headers.get("Host"))
-        return web.json_response({"error": "host not allowed"}, status=403)
+        return json_response({"error": "host not allowed"}, status=403)
+    # A foreign page may send a "simple" POST (no preflight) to the loopback: a request
+    # that changes state must come from the app's own origin, as the WebSocket must.
+    if request.method not in ("GET", "HEAD", "OPTIONS") and not origin_allowed(request):
+        log.warning("refused %s %s from origin %r", request.method, request.path,
+                    request.headers.get("Origin"))  # fmt: skip
+        return json_response({"error": "origin not allowed"}, status=403)
     resp = await handler(request)
     resp.headers.setdefault("X-Content-Type-Options", "nosniff")
     resp.headers.setdefault("Referrer-Policy", "no-referrer")
@@ -559,12 +678,21 @@ def make_app(
         await hub.start()
         app[STATUS_TASK] = asyncio.create_task(status_loop(app))
 
+    async def on_shutdown(app: web.Application) -> None:
+        # Before aiohttp waits for the open requests to end: an open WebSocket ends only
+        # when closed, so the server would otherwise wait for the heartbeat to fail (15 s).
+        app[STATUS_TASK].cancel()
+        closing = [
+            c.ws.close(code=WSCloseCode.GOING_AWAY, message=b"server shutting down")
+            for c in list(hub.clients)
+        ]
+        await asyncio.gather(*closing, return_exceptions=True)
+
     async def on_cleanup(app: web.Application) -> None:
         app[STATUS_TASK].cancel()
-        for c in list(hub.clients):
-            await c.ws.close()
         await hub.stop()
 
     app.on_startup.append(on_startup)
+    app.on_shutdown.append(on_shutdown)
     app.on_cleanup.append(on_cleanup)
     return app

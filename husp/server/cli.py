@@ -92,6 +92,13 @@ def run_server(
         except (ValueError, OSError) as e:
             print(f"husp serve: --probe {probe}: {e}", file=sys.stderr)
             return 2
+    # Bind before anything starts (a virtual probe's huspd among them): a port in use is
+    # a clear message and an exit, with nothing left behind.
+    try:
+        sock = listen_socket(host, port)
+    except OSError as e:
+        print(f"husp serve: cannot listen on {host}:{port}: {e.strerror or e}", file=sys.stderr)
+        return 2
     hub = Hub(library, factory, probe, recordings)
     app = make_app(hub, web_dir, loopback_only=loopback_only)
     if not (web_dir / "index.html").is_file():
@@ -100,8 +107,28 @@ def run_server(
     n = len(library.ids())
     print(f"HUSP server: {n} case{'s' if n != 1 else ''} from {cases}; probe: {probe}")
     print(banner or f"Open {url} in your browser.", flush=True)
-    web.run_app(app, host=host, port=port, print=None, handle_signals=True)
+    # SIGTERM and SIGINT both end run_app; its clean-up closes the pages' WebSockets
+    # (going away), stops the pose source and its child processes.
+    with sock:
+        web.run_app(app, sock=sock, print=None, handle_signals=True, shutdown_timeout=2.0)
     return 0
+
+
+def listen_socket(host: str, port: int) -> socket.socket:
+    """A listening TCP socket on (host, port); OSError if the port is taken."""
+    family, kind, proto, _, addr = socket.getaddrinfo(
+        host, port, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+    )[0]
+    sock = socket.socket(family, kind, proto)
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        sock.bind(addr)
+        sock.listen(128)
+    except OSError:
+        sock.close()
+        raise
+    sock.set_inheritable(False)
+    return sock
 
 
 def _serve(args: argparse.Namespace) -> int:

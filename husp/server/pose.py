@@ -8,8 +8,12 @@ report how long the way from source to screen took.
 """
 
 import asyncio
+import contextlib
 import dataclasses
+import logging
 import time
+
+log = logging.getLogger("husp.server")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,8 +56,13 @@ class PoseSlot:
         self._pose = dataclasses.replace(
             self._pose, **fields, seq=self._pose.seq + 1, t_src_ns=stamp, source=source
         )
-        for listener in self.listeners:
-            listener(self._pose)
+        for listener in list(self.listeners):  # a copy: a listener may remove itself
+            try:
+                listener(self._pose)
+            except Exception:  # a failing listener (a recorder) must not stop the source
+                log.exception("pose listener %r failed: removed", listener)
+                with contextlib.suppress(ValueError):
+                    self.listeners.remove(listener)
         if self._changed is not None and not self._changed.done():
             self._changed.set_result(None)
         self._changed = None

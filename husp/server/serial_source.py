@@ -5,9 +5,11 @@ wire decoder, sequence-gap and CRC bookkeeping, a HELLO request on open) and wat
 event loop (no thread, no polling delay): every read is stamped with `time.monotonic_ns()`
 at once, and each ATTITUDE frame becomes the pose's orientation. A port is
 taken for a probe only when it sends a valid HELLO (asked for with REQUEST_HELLO) or
-ATTITUDE frame. When the port goes away (unplugged, the virtual probe ended) the state
-becomes "disconnected" and the source tries again every RETRY_S, so a re-plugged probe
-is back within a second.
+ATTITUDE frame. The port is only listened to until then: nothing is written to a device
+that has not shown it speaks HUSP (a modem or a console would take a command for input);
+once it has, it is asked for its HELLO. When the port goes away (unplugged, the virtual
+probe ended) the state becomes "disconnected" and the source tries again every RETRY_S,
+so a re-plugged probe is back within a second.
 """
 
 import asyncio
@@ -27,6 +29,7 @@ log = logging.getLogger("husp.server.serial")
 RETRY_S = 0.25
 HELLO_TIMEOUT_S = 1.5
 DEFAULT_BAUD = 115200
+MAX_SAMPLE_RATE_HZ = 10000.0  # a HELLO claiming more (or NaN, or <= 0) is not believed
 
 
 class SerialProbeSource(Source):
@@ -40,6 +43,7 @@ class SerialProbeSource(Source):
         self.hello: wire.Hello | None = None
         self.connected_port: str | None = None
         self.rejected_frames = 0
+        self._bad_rate_logged = False
         self.state = "searching" if port is None else "disconnected"
 
     @property
@@ -61,13 +65,15 @@ class SerialProbeSource(Source):
                 "serial": self.hello.serial,
                 "firmware": self.hello.firmware_version,
                 "protocol": self.hello.protocol_version,
-                "sample_rate_hz": self.hello.sample_rate_hz,
+                "sample_rate_hz": sample_rate(self.hello),
             }
         return st
 
     async def run(self) -> None:
         while True:
             ports = [self.port] if self.port else candidate_ports()
+            if not ports:
+                self.detail = "no USB serial port"
             for port in ports:
                 if await self._session(port):
                     break
@@ -84,7 +90,8 @@ class SerialProbeSource(Source):
     async def _session(self, port: str) -> bool:
         """Open `port`, check it is a probe, stream until it goes away. True if it was one."""
         try:
-            link = ProbeLink(port, self.baud).open()  # flushes stale input, asks for HELLO
+            # listen first: no HELLO request until the port has sent a HUSP frame
+            link = ProbeLink(port, self.baud, hello=False).open()  # flushes stale input
         except (serial.SerialException, OSError, ValueError) as e:
             self.detail = f"{port}: {e}"
             self.state = "searching" if self.port is None else "disconnected"
@@ -131,6 +138,9 @@ class SerialProbeSource(Source):
                         self.state = "connected"
                         self.detail = ""
                         log.info("probe connected on %s", port)
+                        if not isinstance(msg, wire.Hello):
+                            with contextlib.suppress(serial.SerialException, OSError):
+                                link.request_hello()  # a HUSP probe: who is it?
                     if was_probe:
                         self._handle(msg, t_ns)
         finally:
@@ -146,6 +156,10 @@ class SerialProbeSource(Source):
     def _handle(self, msg: wire.Message, t_ns: int) -> None:
         if isinstance(msg, wire.Hello):
             self.hello = msg
+            if sample_rate(msg) is None and not self._bad_rate_logged:
+                self._bad_rate_logged = True  # the HELLO repeats: say it once
+                log.warning("HELLO with an impossible sample rate %r: shown as unknown",
+                            msg.sample_rate_hz)  # fmt: skip
         elif isinstance(msg, wire.Attitude):
             angles = (msg.roll, msg.pitch, msg.yaw)
             if not all(math.isfinite(a) for a in angles) or abs(msg.pitch) > math.pi / 2 + 1e-3:
@@ -161,3 +175,9 @@ class SerialProbeSource(Source):
         if self.link is not None:
             with contextlib.suppress(Exception):
                 self.link.close()
+
+
+def sample_rate(hello: wire.Hello) -> float | None:
+    """The HELLO's sample rate if it is one (finite, > 0, <= MAX_SAMPLE_RATE_HZ), else None."""
+    r = hello.sample_rate_hz
+    return float(r) if math.isfinite(r) and 0 < r <= MAX_SAMPLE_RATE_HZ else None

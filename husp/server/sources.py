@@ -12,8 +12,12 @@ arrived, and reports its state for the page's status bar.
 
 import asyncio
 import collections
+import contextlib
+import itertools
 import json
 import logging
+import math
+import os
 import time
 from pathlib import Path
 
@@ -25,15 +29,24 @@ RECORDING_FORMAT = "husp-session"
 RECORDING_VERSION = 1
 ORIENTATION_FIELDS = ("roll_deg", "pitch_deg", "yaw_deg")
 PAD_FIELDS = ("x_mm", "y_mm")
+MAX_LINE = 4096  # a row is about 100 characters; a longer line is not one
+MIN_STEP_S = 0.001  # a replay sends at most 1000 poses/s, whatever its time stamps say
+DEFAULT_STEP_S = 1 / 30  # the step of a recording without two distinct time stamps
+
+
+def probe_like(port) -> bool:
+    """A serial port (pyserial's ListPortInfo) that may be a probe: a USB device (CDC-ACM or
+    a USB-serial adapter). Built-in UARTs (/dev/ttyS*) are never opened by a scan: a modem,
+    a console or another machine may be on them."""
+    name = port.device.rsplit("/", 1)[-1]
+    return port.vid is not None or name.startswith(("ttyACM", "ttyUSB"))
 
 
 def candidate_ports() -> list[str]:
-    """Serial ports that may be a probe: USB CDC-ACM and USB-serial adapters first."""
+    """Serial ports that may be a probe (USB only; a pseudo-terminal is named explicitly)."""
     from serial.tools import list_ports
 
-    ports = list_ports.comports()
-    usb = [p.device for p in ports if p.vid is not None or "ACM" in p.device or "USB" in p.device]
-    return usb or [p.device for p in ports]
+    return [p.device for p in list_ports.comports() if probe_like(p)]
 
 
 class RateMeter:
@@ -127,60 +140,190 @@ class ManualSource(Source):
 
 
 class Recorder:
-    """Writes every pose as one JSON line; `ReplaySource` plays the file back."""
+    """Writes every pose as one JSON line; `ReplaySource` plays the file back.
 
-    def __init__(self, path: Path) -> None:
+    The file is created new (never overwriting one: `FileExistsError`). Lines are written
+    in whole-line chunks; if a write fails (disk full, I/O error) the file is cut back to
+    its last complete line, the recorder stops (`error` says why, `kept` how many poses
+    the file holds) and calls `on_error`. It never raises into the pose source."""
+
+    FLUSH_BYTES = 8192
+
+    def __init__(self, path: Path, on_error=None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = self.path.open("w")
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        self._buf = bytearray()
+        self._size = 0  # bytes on disk, all of them whole lines
+        self._lines = 0  # lines on disk, the header's with them
         self._t0: int | None = None
-        self.count = 0
+        self.count = 0  # poses written (to the buffer or the disk)
+        self.error: str | None = None
+        self.on_error = None
         header = {"format": RECORDING_FORMAT, "version": RECORDING_VERSION, "units": "mm, deg"}
-        self._f.write(json.dumps(header) + "\n")
+        self._buf += (json.dumps(header) + "\n").encode()
+        self._flush()
+        if self.error is not None:  # not even the header fitted: no recording at all
+            with contextlib.suppress(OSError):
+                self.path.unlink()
+            raise OSError(self.error)
+        self.on_error = on_error
+
+    @property
+    def active(self) -> bool:
+        return self._fd is not None
 
     def write(self, pose: Pose) -> None:
+        if self._fd is None:
+            return
         if self._t0 is None:
             self._t0 = pose.t_src_ns
         row = {"t_s": round((pose.t_src_ns - self._t0) * 1e-9, 6)}
         row.update({k: round(getattr(pose, k), 4) for k in PAD_FIELDS + ORIENTATION_FIELDS})
-        self._f.write(json.dumps(row) + "\n")
+        self._buf += (json.dumps(row) + "\n").encode()
         self.count += 1
+        if len(self._buf) >= self.FLUSH_BYTES:
+            self._flush()
+
+    def _flush(self) -> None:
+        data = bytes(self._buf)
+        self._buf.clear()
+        done = 0
+        try:
+            while done < len(data):
+                done += os.write(self._fd, data[done:])
+        except OSError as e:
+            # keep the whole lines that reached the disk, cut back a partial one
+            whole = data.rfind(b"\n", 0, done) + 1
+            self._size += whole
+            self._lines += data.count(b"\n", 0, whole)
+            with contextlib.suppress(OSError):
+                os.ftruncate(self._fd, self._size)
+            self._fail(e)
+            return
+        self._size += done
+        self._lines += data.count(b"\n")
+
+    @property
+    def kept(self) -> int:
+        """Poses in the file."""
+        return max(self._lines - 1, 0)
+
+    def _fail(self, e: OSError) -> None:
+        self.error = f"{self.path.name}: {e.strerror or e}"
+        log.error("recording stopped: %s (%d poses kept)", self.error, self.kept)
+        self._close_fd()
+        if self.on_error is not None:
+            self.on_error(self)
+
+    def _close_fd(self) -> None:
+        if self._fd is not None:
+            with contextlib.suppress(OSError):
+                os.close(self._fd)
+            self._fd = None
 
     def close(self) -> None:
-        self._f.close()
+        """Write what is buffered and close; never raises (a failure sets `error`)."""
+        if self._fd is None:
+            return
+        self._flush()
+        if self._fd is not None:
+            try:
+                os.fsync(self._fd)
+            except OSError as e:
+                self._fail(e)
+                return
+        self._close_fd()
 
 
-def read_recording(path: Path) -> list[dict]:
-    """The rows of a recorded session; a clear ValueError naming the line on a bad file."""
+def new_recorder(folder: Path, on_error=None) -> Recorder:
+    """A Recorder on a new file session-YYYYMMDD-HHMMSS.jsonl in `folder`; a second one in
+    the same second gets -2, -3, ...: a recording is never overwritten."""
+    stem = time.strftime("session-%Y%m%d-%H%M%S")
+    for i in itertools.count(1):
+        name = f"{stem}.jsonl" if i == 1 else f"{stem}-{i}.jsonl"
+        try:
+            return Recorder(Path(folder) / name, on_error)
+        except FileExistsError:
+            continue
+    raise AssertionError("unreachable")
+
+
+def _number(row: dict, key: str) -> float:
+    v = row[key]
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise TypeError(f"{key!r} is not a number")
+    if not math.isfinite(v):
+        raise ValueError(f"{key!r} is not finite")
+    return float(v)
+
+
+def _no_constants(name: str):
+    raise ValueError(f"{name} is not a number")
+
+
+def _parse_line(line: str):
+    # NaN/Infinity are not JSON; a deeply nested line would exhaust the parser's stack
+    return json.loads(line, parse_constant=_no_constants)
+
+
+def load_recording(path: Path) -> tuple[list[dict], str]:
+    """The rows of a recorded session and a note ('' or why the file ends early); a clear
+    ValueError naming the line on a bad file. A last line cut short (a recording that
+    ended with the disk full, or a crash) is left out and said so in the note: the rows
+    before it replay."""
     path = Path(path)
     rows: list[dict] = []
-    with path.open() as f:
-        first = f.readline()
+    note = ""
+    with path.open(encoding="utf-8", errors="replace") as f:
+        first = f.readline(MAX_LINE + 1)
         try:
-            header = json.loads(first)
-        except json.JSONDecodeError as e:
+            if len(first) > MAX_LINE:
+                raise ValueError("line too long")
+            header = _parse_line(first)
+        except (ValueError, RecursionError) as e:
             raise ValueError(f"{path}:1: not a HUSP session recording ({e})") from None
         if not isinstance(header, dict) or header.get("format") != RECORDING_FORMAT:
             raise ValueError(f"{path}:1: not a HUSP session recording (no '{RECORDING_FORMAT}')")
         if header.get("version") != RECORDING_VERSION:
             raise ValueError(f"{path}:1: recording version {header.get('version')!r} unsupported")
-        for n, line in enumerate(f, start=2):
+        n = 1
+        while line := f.readline(MAX_LINE + 1):
+            n += 1
             if not line.strip():
                 continue
             try:
-                row = json.loads(line)
-                t = float(row["t_s"])
-                vals = {k: float(row[k]) for k in PAD_FIELDS + ORIENTATION_FIELDS}
-            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+                if len(line) > MAX_LINE:
+                    raise ValueError(f"line longer than {MAX_LINE} characters")
+                row = _parse_line(line)
+                if not isinstance(row, dict):
+                    raise TypeError("a row is a JSON object")
+                t = _number(row, "t_s")
+                vals = {k: _number(row, k) for k in PAD_FIELDS + ORIENTATION_FIELDS}
+            except (ValueError, KeyError, TypeError, RecursionError) as e:
+                if not line.endswith("\n") and not f.read(1):  # the last line, cut short
+                    note = f"line {n} cut short: the {len(rows)} poses before it replay"
+                    log.warning("%s: %s", path, note)
+                    break
                 raise ValueError(f"{path}:{n}: bad row ({e!r})") from None
             rows.append({"t_s": t, **vals})
     if not rows:
         raise ValueError(f"{path}: recording holds no poses")
-    return rows
+    return rows, note
+
+
+def read_recording(path: Path) -> list[dict]:
+    """The rows of a recorded session (load_recording without the note)."""
+    return load_recording(path)[0]
 
 
 class ReplaySource(Source):
-    """A recorded session played back at its recorded pace, looping."""
+    """A recorded session played back at its recorded pace, looping.
+
+    The schedule is fixed when the file is read: each row at its `t_s` after the first,
+    but never sooner than MIN_STEP_S after the row before (time stamps that stand still
+    or go back do not make a burst), and a loop ends one typical step after its last row.
+    So the replay always waits between poses, whatever the file says."""
 
     kind = "replay"
     drives_pad = True
@@ -188,8 +331,9 @@ class ReplaySource(Source):
     def __init__(self, slot: PoseSlot, path: Path, loop: bool = True) -> None:
         super().__init__(slot)
         self.path = Path(path)
-        self.rows = read_recording(self.path)
+        self.rows, self.detail = load_recording(self.path)
         self.loop = loop
+        self._at, self._tail = replay_schedule([r["t_s"] for r in self.rows])
 
     @property
     def label(self) -> str:
@@ -199,14 +343,25 @@ class ReplaySource(Source):
         self.state = "replaying"
         while True:
             start = time.monotonic()
-            t0 = self.rows[0]["t_s"]
-            for row in self.rows:
-                delay = (row["t_s"] - t0) - (time.monotonic() - start)
-                if delay > 0:
-                    await asyncio.sleep(delay)
+            for at, row in zip(self._at, self.rows, strict=True):
+                # always a real wait (or a yield when behind): never a loop without one
+                await asyncio.sleep(max(at - (time.monotonic() - start), 0.0))
                 fields = {k: row[k] for k in PAD_FIELDS + ORIENTATION_FIELDS}
                 self.publish(time.monotonic_ns(), **fields)
             if not self.loop:
                 self.state = "ended"
                 self.detail = f"{len(self.rows)} poses replayed"
                 await asyncio.Event().wait()
+            await asyncio.sleep(self._tail)
+
+
+def replay_schedule(times: list[float]) -> tuple[list[float], float]:
+    """(seconds after the start for each row, the pause after the last row)."""
+    at = [0.0]
+    steps = []
+    for prev, t in itertools.pairwise(times):
+        at.append(max(t - times[0], at[-1] + MIN_STEP_S))
+        if t > prev:
+            steps.append(t - prev)
+    tail = sorted(steps)[len(steps) // 2] if steps else DEFAULT_STEP_S
+    return at, max(tail, MIN_STEP_S)

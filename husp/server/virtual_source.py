@@ -47,6 +47,7 @@ class VirtualProbeSource(SerialProbeSource):
         # the orientation asked for (rad), read by the stream thread
         self._euler = (0.0, 0.0, 0.0)
         self._lock = threading.Lock()
+        self._closed = False  # set by close(); a daemon started after it is stopped at once
 
     @property
     def label(self) -> str:
@@ -105,7 +106,17 @@ class VirtualProbeSource(SerialProbeSource):
         else:
             probe = VirtualProbe(live=True, rate_hz=self.rate_hz)
         probe.extra_args = ("--hello-interval", "2")
-        return probe.start()
+        probe.start()
+        # (in an executor thread) the source may have been closed while huspd started — a
+        # page switched source again: then this daemon is nobody's, stop it here
+        with self._lock:
+            orphan = self._closed
+            if not orphan:
+                self.probe = probe
+        if orphan:
+            probe.stop()
+            raise RuntimeError("the virtual probe source was closed while huspd started")
+        return probe
 
     async def run(self) -> None:
         loop = asyncio.get_running_loop()
@@ -113,11 +124,12 @@ class VirtualProbeSource(SerialProbeSource):
             try:
                 probe = await loop.run_in_executor(None, self._start)
             except (OSError, RuntimeError) as e:
+                if self._closed:
+                    return
                 self.state, self.detail = "failed", str(e)
                 log.error("virtual probe cannot start: %s", e)
                 await asyncio.sleep(RESTART_S * 2)
                 continue
-            self.probe = probe
             if self.motion is None:
                 threading.Thread(target=self._feed, args=(probe,), daemon=True).start()
             log.info("virtual probe pid %d on %s at %g Hz", probe.process.pid, probe.port,
@@ -134,6 +146,8 @@ class VirtualProbeSource(SerialProbeSource):
 
     async def close(self) -> None:
         await super().close()
-        if self.probe is not None:
-            self.probe.stop()
-        self.probe = None
+        with self._lock:
+            self._closed = True
+            probe, self.probe = self.probe, None
+        if probe is not None:
+            await asyncio.get_running_loop().run_in_executor(None, probe.stop)
