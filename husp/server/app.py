@@ -621,7 +621,12 @@ async def api_latency(request: web.Request) -> web.Response:
 async def api_ports(request: web.Request) -> web.Response:
     from serial.tools import list_ports
 
-    ports = [{"device": p.device, "description": p.description} for p in list_ports.comports()]
+    from husp.server.sources import probe_like
+
+    # the ports a page may pick: the ones that may be a probe (the source factory's rule)
+    loop = asyncio.get_running_loop()
+    found = await loop.run_in_executor(None, list_ports.comports)
+    ports = [{"device": p.device, "description": p.description} for p in found if probe_like(p)]
     recs = sorted(p.name for p in request.app[HUB].recordings_dir.glob("*.jsonl"))
     return json_response({"ports": ports, "recordings": recs})
 
