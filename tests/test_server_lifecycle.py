@@ -73,10 +73,19 @@ async def wait_status(session, url, pred, timeout=60.0) -> dict:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
-def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig):
+@pytest.mark.parametrize("source", ["none", "one-row-replay"])
+def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
+    """(A replay of one row, what Rec writes after a single move, once spun the loop: the
+    server then ignored both signals.)"""
     port = free_port()
     url = f"http://127.0.0.1:{port}"
-    proc = serve(tmp_path, port)
+    probe = source
+    if source == "one-row-replay":
+        rec = tmp_path / "one.jsonl"
+        rec.write_text('{"format": "husp-session", "version": 1}\n{"t_s": 0, "x_mm": 1, '
+                       '"y_mm": 2, "roll_deg": 0, "pitch_deg": 0, "yaw_deg": 0}\n')  # fmt: skip
+        probe = f"replay:{rec}"
+    proc = serve(tmp_path, port, probe)
 
     async def go():
         async with aiohttp.ClientSession() as s:
