@@ -160,11 +160,9 @@ class Hub:
             return
         with contextlib.suppress(ValueError):
             self.slot.listeners.remove(rec.write)
-        rec.close()  # never raises: a failure is in rec.error
+        rec.close()  # never raises: a failed last write calls _recording_failed
         if rec.error is None:
             log.info("recorded %d poses to %s", rec.kept, rec.path)
-        else:
-            self._recording_failed(rec)
 
     def _recording_failed(self, rec: Recorder) -> None:
         """The disk filled (or failed) while recording: stop it, keep the file, tell the
