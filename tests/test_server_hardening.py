@@ -200,6 +200,46 @@ def test_a_port_is_listened_to_before_anything_is_written(tmp_path):
         os.close(hold)
 
 
+def test_the_scan_writes_nothing_before_a_hello(tmp_path, monkeypatch):
+    """--probe auto: the scan's ports are only listened to (the USB enumeration is
+    replaced by the pty: there is no USB serial device here)."""
+    from husp.server import serial_source
+    from husp.server.pose import PoseSlot
+
+    line = FakeLine(tmp_path / "port")
+    hold = os.open(tmp_path / "port", os.O_RDWR | os.O_NOCTTY)  # no EIO on the master
+    monkeypatch.setattr(serial_source, "candidate_ports", lambda: [str(tmp_path / "port")])
+
+    def written(seconds):
+        out = b""
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            if select.select([line.master], [], [], left)[0]:
+                out += os.read(line.master, 4096)
+        return out
+
+    async def go():
+        src = serial_source.SerialProbeSource(PoseSlot(), None)
+        task = asyncio.create_task(src.run())
+        loop = asyncio.get_running_loop()
+        try:
+            await wait_until(lambda: src._ser is not None)
+            line.send(attitude(0.0, 0.0, 0.0))
+            await wait_until(lambda: src.state == "connected")
+            line.send(wire.Hello(serial="scanned", sample_rate_hz=30.0))
+            await wait_until(lambda: src.hello is not None)
+            assert "scanned" in src.label
+            assert await loop.run_in_executor(None, written, 0.5) == b""
+        finally:
+            task.cancel()
+            await src.close()
+
+    try:
+        run(go())
+    finally:
+        os.close(hold)
+
+
 def test_building_a_source_runs_off_the_event_loop(tmp_path):
     """A one-hour recording takes seconds to read: the pages must not freeze meanwhile."""
 

@@ -6,8 +6,10 @@ event loop (no thread, no polling delay): every read is stamped with `time.monot
 at once, and each ATTITUDE frame becomes the pose's orientation. A port is
 taken for a probe only when it sends a valid HELLO (asked for with REQUEST_HELLO) or
 ATTITUDE frame. The port is only listened to until then: nothing is written to a device
-that has not shown it speaks HUSP (a modem or a console would take a command for input);
-once it has, it is asked for its HELLO. When the port goes away (unplugged, the virtual
+that has not shown it speaks HUSP (a modem or a console would take a command for input).
+A port found by the scan (`auto`) is never written to at all (the probe's periodic HELLO,
+every 5 s by default, names it); a port named on the command line is asked for its HELLO
+once it has sent a HUSP frame. When the port goes away (unplugged, the virtual
 probe ended) the state becomes "disconnected" and the source tries again every RETRY_S,
 so a re-plugged probe is back within a second.
 """
@@ -138,9 +140,11 @@ class SerialProbeSource(Source):
                         self.state = "connected"
                         self.detail = ""
                         log.info("probe connected on %s", port)
-                        if not isinstance(msg, wire.Hello):
+                        if not isinstance(msg, wire.Hello) and self.port is not None:
+                            # a port named for the probe: ask who it is; a scanned one
+                            # is never written to, its HELLO comes by itself
                             with contextlib.suppress(serial.SerialException, OSError):
-                                link.request_hello()  # a HUSP probe: who is it?
+                                link.request_hello()
                     if was_probe:
                         self._handle(msg, t_ns)
         finally:
