@@ -72,6 +72,7 @@ def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path):
         '{"type": "set_source", "spec": "/dev/null"}',
         '{"type": "options", "encoding": "bmp"}',
         '{"type": "drawn", "seq": -5}',
+        "[" * 30000 + "]" * 30000,
         "x" * 70000,
     ]
 

@@ -300,6 +300,8 @@ class Client:
             msg = json.loads(text)
         except json.JSONDecodeError as e:
             raise MessageError(f"not JSON: {e}") from None
+        except RecursionError:
+            raise MessageError("not JSON: nested too deeply") from None
         if not isinstance(msg, dict) or not isinstance(msg.get("type"), str):
             raise MessageError("a message is a JSON object with a string 'type'")
         kind = msg["type"]
