@@ -127,3 +127,20 @@ def test_the_page_records_a_session_and_replays_it(tmp_path):
                 assert hub.source.drives_pad
 
     run(go())
+
+
+def test_a_failing_pose_listener_does_not_stop_the_source():
+    """A listener that raises (a recorder meeting a bug) is logged and removed; the pose
+    goes on being updated, and the other listeners still see every pose."""
+    slot = PoseSlot()
+    seen = []
+
+    def broken(_pose):
+        raise OSError("disk on fire")
+
+    slot.listeners += [broken, seen.append]
+    for i in range(3):
+        slot.update("test", yaw_deg=float(i))
+    assert slot.pose.yaw_deg == 2.0
+    assert [p.yaw_deg for p in seen] == [0.0, 1.0, 2.0]
+    assert slot.listeners == [seen.append]
