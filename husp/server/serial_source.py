@@ -72,8 +72,10 @@ class SerialProbeSource(Source):
         return st
 
     async def run(self) -> None:
+        loop = asyncio.get_running_loop()
         while True:
-            ports = [self.port] if self.port else candidate_ports()
+            # listing the ports reads sysfs: off the loop (this runs 4 times a second)
+            ports = [self.port] if self.port else await loop.run_in_executor(None, candidate_ports)
             if not ports:
                 self.detail = "no USB serial port"
             for port in ports:
