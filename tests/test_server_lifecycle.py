@@ -73,10 +73,12 @@ async def wait_status(session, url, pred, timeout=60.0) -> dict:
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
-@pytest.mark.parametrize("source", ["none", "one-row-replay"])
+@pytest.mark.parametrize("source", ["none", "one-row-replay", "virtual"])
 def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
     """(A replay of one row, what Rec writes after a single move, once spun the loop: the
-    server then ignored both signals.)"""
+    server then ignored both signals.) With the virtual probe, its huspd ends too."""
+    if source == "virtual" and not HUSPD.exists():
+        pytest.skip(f"{HUSPD} missing: make firmware")
     port = free_port()
     url = f"http://127.0.0.1:{port}"
     probe = source
@@ -86,10 +88,13 @@ def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
                        '"y_mm": 2, "roll_deg": 0, "pitch_deg": 0, "yaw_deg": 0}\n')  # fmt: skip
         probe = f"replay:{rec}"
     proc = serve(tmp_path, port, probe)
+    children: set[int] = set()
 
     async def go():
         async with aiohttp.ClientSession() as s:
-            await wait_status(s, url, lambda st: True)
+            st = await wait_status(s, url, lambda st: source != "virtual" or st["source"]["pid"])
+            children.update(huspd_pids(proc.pid))
+            assert source != "virtual" or children == {st["source"]["pid"]}
             async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
                 assert json.loads((await ws.receive(timeout=10)).data)["type"] == "hello"
                 t0 = time.monotonic()
@@ -108,6 +113,7 @@ def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
         assert proc.poll() is not None, "husp serve still running 10 s after the signal"
         assert took < 5.0, f"husp serve took {took:.1f} s to stop"
         assert proc.returncode == 0, proc.stderr.read()
+        assert not (huspd_pids() & children), "huspd outlived the server"
     finally:
         if proc.poll() is None:
             proc.kill()
