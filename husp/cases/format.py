@@ -74,6 +74,27 @@ class PadMapping:
     pad_to_recording: np.ndarray  # (4, 4) rigid
     x_range_mm: tuple[float, float]
     y_range_mm: tuple[float, float]
+    #: the body's directions for the pad's +x, -x, +y, -y (AXIS_WORDS), e.g. "proximally";
+    #: None: the app says forward / back / to the right / to the left
+    axis_words: dict[str, str] | None = None
+
+
+AXIS_WORDS = ("plus_x", "minus_x", "plus_y", "minus_y")
+
+
+def _axis_words(pad_f: _Fields) -> dict[str, str] | None:
+    """pad.axis_words: optional; if given, all four words, each a short non-empty string."""
+    w = pad_f.obj_("axis_words", required=False)
+    if w is None:
+        return None
+    extra = sorted(set(w.obj) - set(AXIS_WORDS))
+    if extra:
+        raise w.err(extra[0], f"unknown key (allowed: {', '.join(AXIS_WORDS)})")
+    words = {k: w.str(k) for k in AXIS_WORDS}
+    for k, v in words.items():
+        if len(v) > 60 or not v.isprintable():
+            raise w.err(k, "must be a short phrase (at most 60 printable characters)")
+    return words
 
 
 @dataclass
@@ -393,6 +414,7 @@ def _load_dir(root: Path, shown: Path) -> Case:
         pad_to_recording=_matrix4(pad_f, "pad_to_recording"),
         x_range_mm=_range(pad_f, "x_range_mm"),
         y_range_mm=_range(pad_f, "y_range_mm"),
+        axis_words=_axis_words(pad_f),
     )
     probe_f = m.obj_("probe")
     probe = ProbeGeometry(
@@ -692,6 +714,7 @@ def case_manifest(case: Case) -> dict:
             "pad_to_recording": np.asarray(case.pad.pad_to_recording).round(9).tolist(),
             "x_range_mm": list(case.pad.x_range_mm),
             "y_range_mm": list(case.pad.y_range_mm),
+            **({"axis_words": dict(case.pad.axis_words)} if case.pad.axis_words else {}),
         },
         "probe": {
             "width_mm": case.probe.width_mm,

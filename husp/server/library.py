@@ -58,6 +58,7 @@ class LiveCase:
                 "x_range_mm": list(c.pad.x_range_mm),
                 "y_range_mm": list(c.pad.y_range_mm),
                 "pad_to_recording": np.asarray(c.pad.pad_to_recording).round(6).tolist(),
+                "axis_words": c.pad.axis_words,  # None: the page's generic words
             },
             "probe": {
                 "width_mm": c.probe.width_mm,
