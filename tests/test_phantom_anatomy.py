@@ -4,18 +4,21 @@ import numpy as np
 import pytest
 
 from husp.phantom import anatomy
+from husp.phantom.regions.knee import anatomy as knee_anatomy
+from husp.phantom.regions.thigh import anatomy as thigh_anatomy
+from husp.phantom.regions.wrist import anatomy as wrist_anatomy
 
 DS = 0.25
 
 
 @pytest.fixture(scope="module")
 def wrist():
-    return anatomy.wrist(DS)
+    return wrist_anatomy.phantom(DS)
 
 
 @pytest.fixture(scope="module")
 def thigh():
-    return anatomy.thigh(DS)
+    return thigh_anatomy.phantom(DS)
 
 
 def _sax(ph, name, y_mm):
@@ -42,7 +45,7 @@ def test_structure_table(wrist, thigh):
 
 
 def test_median_nerve_csa_and_shape(wrist):
-    crease = _sax(wrist, "median nerve", anatomy.WRIST_CREASE_Y)
+    crease = _sax(wrist, "median nerve", wrist_anatomy.WRIST_CREASE_Y)
     assert 7.0 <= _area(crease) <= 13.0  # 9.3 +- 1.6 mm2 at the wrist (§2)
     width, _ = _extent(crease, 0)
     thick, top = _extent(crease, 1)
@@ -50,13 +53,13 @@ def test_median_nerve_csa_and_shape(wrist):
     forearm = _sax(wrist, "median nerve", 20.0)
     assert 4.8 <= _area(forearm) <= 7.8  # 6.3 +- 1.5 mm2 (§2)
     # just under the retinaculum at the crease
-    ret = _sax(wrist, "flexor retinaculum", anatomy.WRIST_CREASE_Y)
+    ret = _sax(wrist, "flexor retinaculum", wrist_anatomy.WRIST_CREASE_Y)
     cols = crease.any(axis=1)
     assert ret[cols].any(), "the retinaculum roofs the nerve"
 
 
 def test_ulnar_nerve_and_radial_artery(wrist):
-    assert 3.8 <= _area(_sax(wrist, "ulnar nerve", anatomy.WRIST_CREASE_Y)) <= 6.4  # 5.1+-1.3
+    assert 3.8 <= _area(_sax(wrist, "ulnar nerve", wrist_anatomy.WRIST_CREASE_Y)) <= 6.4  # 5.1+-1.3
     ra = _sax(wrist, "radial artery", 30.0)
     w, _ = _extent(ra, 0)
     h, top = _extent(ra, 1)
@@ -65,7 +68,7 @@ def test_ulnar_nerve_and_radial_artery(wrist):
 
 
 def test_carpal_tunnel_depth_and_radius(wrist):
-    y = anatomy.WRIST_CREASE_Y
+    y = wrist_anatomy.WRIST_CREASE_Y
     x = int(26.5 / DS)
     ret = np.nonzero(_sax(wrist, "flexor retinaculum", y)[x])[0]
     floor = np.nonzero(_sax(wrist, "lunate", y)[x])[0]
@@ -79,7 +82,7 @@ def test_carpal_tunnel_depth_and_radius(wrist):
 
 
 def test_femoral_triangle(thigh):
-    y = anatomy.THIGH_CREASE_Y + 2
+    y = thigh_anatomy.THIGH_CREASE_Y + 2
     art, vein, nerve = (
         _sax(thigh, n, y) for n in ("femoral artery", "femoral vein", "femoral nerve")
     )
@@ -99,8 +102,8 @@ def test_femoral_triangle(thigh):
 
 
 def test_bifurcation(thigh):
-    above = _sax(thigh, "profunda femoris artery", anatomy.THIGH_CREASE_Y + 2)
-    below = _sax(thigh, "profunda femoris artery", anatomy.THIGH_BIFURCATION_Y + 15)
+    above = _sax(thigh, "profunda femoris artery", thigh_anatomy.THIGH_CREASE_Y + 2)
+    below = _sax(thigh, "profunda femoris artery", thigh_anatomy.THIGH_BIFURCATION_Y + 15)
     assert not above.any() and below.any()
 
 
@@ -110,9 +113,9 @@ def test_knee_suprapatellar_layers():
     the patella's anterior surface ~5 mm under the skin; fibres along the tendon."""
     from husp.phantom.fibres import fibre_field
 
-    ph = anatomy.knee(DS)
+    ph = knee_anatomy.phantom(DS)
     g = ph.grid
-    i = int(round((anatomy.KNEE_MID_X - g.origin_mm[0]) / DS))
+    i = int(round((knee_anatomy.KNEE_MID_X - g.origin_mm[0]) / DS))
 
     def column(y_mm):
         j = int(round((y_mm - g.origin_mm[1]) / DS))
@@ -122,7 +125,7 @@ def test_knee_suprapatellar_layers():
         z = np.nonzero(col == ph.structure(name).label)[0]
         return z.size * DS, g.origin_mm[2] + z.min() * DS if z.size else None
 
-    col = column(anatomy.KNEE_POLE_Y - 12)
+    col = column(knee_anatomy.KNEE_POLE_Y - 12)
     thick, top = span(col, "quadriceps tendon")
     assert 5.5 <= thick <= 7.0 and 5.0 <= top <= 7.5
     fluid, f_top = span(col, "suprapatellar recess")
@@ -130,15 +133,15 @@ def test_knee_suprapatellar_layers():
     _, bone = span(col, "femur")
     assert bone > f_top + 3.0
     # cartilage over the lateral facet (its top, 9.5 mm lateral of the groove)
-    j = int(round((anatomy.KNEE_POLE_Y - 9 - g.origin_mm[1]) / DS))
-    ii = int(round((anatomy.KNEE_MID_X - 11 - g.origin_mm[0]) / DS))
+    j = int(round((knee_anatomy.KNEE_POLE_Y - 9 - g.origin_mm[1]) / DS))
+    ii = int(round((knee_anatomy.KNEE_MID_X - 11 - g.origin_mm[0]) / DS))
     facet = ph.labels[ii, j, :]
     cart, c_top = span(facet, "femoral trochlear cartilage")
     _, b_top = span(facet, "femur")
     assert 2.0 <= cart <= 3.2 and b_top == pytest.approx(c_top + cart, abs=DS)
-    _, p_top = span(column(anatomy.KNEE_POLE_Y + 19), "patella")
+    _, p_top = span(column(knee_anatomy.KNEE_POLE_Y + 19), "patella")
     assert 4.0 <= p_top <= 6.0
     d, m = fibre_field(ph, 4)
-    k = np.rint(np.linalg.inv(m) @ [anatomy.KNEE_MID_X, 30.0, 9.2, 1.0]).astype(int)[:3]
+    k = np.rint(np.linalg.inv(m) @ [knee_anatomy.KNEE_MID_X, 30.0, 9.2, 1.0]).astype(int)[:3]
     f = d[tuple(k)] / 127.0
     assert abs(f[1]) > 0.99  # the tendon's fibres run along the limb

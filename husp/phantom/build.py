@@ -29,7 +29,7 @@ from husp.cases import (
 )
 from husp.cases.anisotropy import Anisotropy
 from husp.cases.geometry import image_to_probe_matrix
-from husp.phantom import anatomy, bmode, fibres, library
+from husp.phantom import bmode, fibres, library
 
 GENERATOR_VERSION = 2  # 2: fibre field (anisotropy)
 DEFAULT_OUT = REPO_ROOT / "cache" / "cases"
@@ -39,24 +39,30 @@ SWEEP_SPEED_MM_S = 10.0  # the timestamps of a slow, steady freehand sweep
 
 
 def _sources() -> list[Path]:
+    """The generator's code and every file of the region folders (anatomy code, cases.toml,
+    teaching text): an edit to any of them rebuilds."""
     here = Path(__file__).resolve().parent
     cases = here.parent / "cases"
-    return sorted(here.glob("*.py")) + [
-        cases / n for n in ("format.py", "volume.py", "geometry.py", "anisotropy.py")
-    ]
+    return (
+        sorted(here.glob("*.py"))
+        + [cases / n for n in ("format.py", "volume.py", "geometry.py", "anisotropy.py")]
+        + [p for r in library.REGIONS.values() for p in r.files()]
+    )
 
 
 def generator_hash(spacing_mm: dict[str, float] | None = None) -> str:
     """sha256 of the generator's code and every parameter that shapes its output."""
     h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
     for p in _sources():
-        h.update(p.name.encode())
+        h.update((str(p.relative_to(here)) if p.is_relative_to(here) else p.name).encode())
         h.update(p.read_bytes())
+    regions = library.REGIONS.values()
     params = {
         "version": GENERATOR_VERSION,
-        "spacing": spacing_mm or library.REGION_SPACING_MM,
-        "bmode": {k: v.as_dict() for k, v in library.REGION_BMODE.items()},
-        "probe": library.REGION_PROBE,
+        "spacing": spacing_mm or {r.name: r.spacing_mm for r in regions},
+        "bmode": {r.name: r.bmode.as_dict() for r in regions},
+        "probe": {r.name: r.probe for r in regions},
         "cases": [asdict(c) for c in library.CASES],
         "sweep": [SWEEP_STEP_VOXELS, SWEEP_SPEED_MM_S],
     }
@@ -136,7 +142,7 @@ def sweep_frames(
 
 def make_case(spec, phantom, bvol, params, ghash, fibre=None) -> Case:
     g = phantom.grid
-    probe = library.REGION_PROBE[spec.region]
+    probe = library.REGIONS[spec.region].probe
     pad = spec.pad_to_recording()
     lo, hi = np.array(g.origin_mm), np.array(g.origin_mm) + g.spacing_mm * (np.array(g.shape) - 1)
     # the pad area with anatomy under the contact point
@@ -167,7 +173,7 @@ def make_case(spec, phantom, bvol, params, ghash, fibre=None) -> Case:
         description=spec.description,
         body_region=spec.region,
         side=phantom.side,
-        pad=PadMapping(pad, (xs[0], xs[1]), (ys[0], ys[1])),
+        pad=PadMapping(pad, (xs[0], xs[1]), (ys[0], ys[1]), spec.axis_words),
         probe=ProbeGeometry(**probe),
         structures=structures,
         targets=targets,
@@ -190,8 +196,8 @@ def make_case(spec, phantom, bvol, params, ghash, fibre=None) -> Case:
 
 def build_region(region, specs, out_dir, spacing_mm, ghash, queue=None) -> RegionResult:
     t0, c0 = time.perf_counter(), time.process_time()
-    phantom = anatomy.REGIONS[region](spacing_mm)
-    params = library.REGION_BMODE[region]
+    phantom = library.REGIONS[region].phantom(spacing_mm)
+    params = library.REGIONS[region].bmode
     bvol = bmode.synthesise(phantom, params).bmode
     fibre = fibres.fibre_field(phantom, 1)
     if queue is not None:
@@ -235,7 +241,7 @@ def build_all(
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    spacing = dict(library.REGION_SPACING_MM, **(spacing_mm or {}))
+    spacing = {r.name: r.spacing_mm for r in library.REGIONS.values()} | (spacing_mm or {})
     ghash = generator_hash(spacing)
     t0 = time.perf_counter()
     todo: dict[str, list[str]] = {}

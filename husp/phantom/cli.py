@@ -8,9 +8,14 @@ from pathlib import Path
 
 
 def _build(args: argparse.Namespace) -> int:
-    from husp.phantom.build import build_all
+    try:
+        from husp.phantom import library
+        from husp.phantom.build import build_all
+    except ValueError as e:  # library.RegionError: a region folder that cannot be read
+        print(f"husp cases build: {e}", file=sys.stderr)
+        return 1
 
-    spacing = {"wrist": args.spacing, "thigh": args.spacing} if args.spacing else None
+    spacing = dict.fromkeys(library.REGIONS, args.spacing) if args.spacing else None
     rep = build_all(args.out, force=args.force, spacing_mm=spacing, jobs=args.jobs)
     for c in rep["cached"]:
         print(f"cached  {c}")
@@ -71,8 +76,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="MM",
-        help="voxel size for every region instead of the defaults (0.2 mm wrist, 0.25 mm "
-        "thigh); coarser builds faster and looks worse",
+        help="voxel size for every region instead of its cases.toml's (0.2 mm wrist and "
+        "knee, 0.25 mm thigh); coarser builds faster and looks worse",
     )
     b.add_argument("--preview", metavar="PNGDIR", help="also render the target previews here")
     b.set_defaults(func=_build)

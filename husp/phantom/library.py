@@ -1,5 +1,8 @@
-"""The bundled cases: which phantom region each uses, the pad mapping, the probe preset,
-the target poses and the teaching text.
+"""The bundled cases, read from the region folders husp/phantom/regions/<region>/: each holds
+the region's anatomy code (anatomy.py), its probe presets, the pad's words and its cases
+with their targets (cases.toml), and the cases' teaching text (teaching/*.md). A region is
+a folder: the loader finds every folder there with a cases.toml (docs/phantom.md, "Adding a
+region").
 
 Pad mapping (all cases): the pad's forward axis x_P points proximally (cephalad) along
 the limb and its right axis y_P across it towards x_R (ulnar at the wrist, medial at the
@@ -10,29 +13,38 @@ msk-reference §1), and at yaw +90 deg a long-axis view with proximal at the scr
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import importlib
+import importlib.util
+import re
+import sys
+import tomllib
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 
-from husp.phantom import anatomy
 from husp.phantom.bmode import BModeParams
 
-#: Probe presets per region (msk-reference §1 table: depth 2-3 cm at 12-18 MHz for the
-#: carpal tunnel, 3-5 cm at 6-13 MHz for the femoral triangle; focus 0.5-1.5 cm, §4).
-REGION_PROBE = {
-    "wrist": dict(width_mm=38.0, depth_mm=30.0, mm_per_px=0.1),
-    "thigh": dict(width_mm=38.0, depth_mm=45.0, mm_per_px=0.125),
-    "knee": dict(width_mm=38.0, depth_mm=35.0, mm_per_px=0.1),
-}
-REGION_BMODE = {
-    "wrist": BModeParams(frequency_mhz=12.0, focus_mm=8.0, depth_of_field_mm=10.0, seed=11),
-    "thigh": BModeParams(
-        frequency_mhz=8.0, focus_mm=20.0, depth_of_field_mm=16.0, tgc_alpha_db_cm_mhz=0.85,
-        seed=23,
-    ),
-    "knee": BModeParams(frequency_mhz=12.0, focus_mm=14.0, depth_of_field_mm=14.0, seed=37),
-}  # fmt: skip
-REGION_SPACING_MM = {"wrist": 0.2, "thigh": 0.25, "knee": 0.2}
+REGIONS_DIR = Path(__file__).resolve().parent / "regions"
+CASES_FILE = "cases.toml"
+TEACHING_TEXTS = ("anatomy", "reading", "mistakes")  # teaching/<text>.md, as the case format
+AXIS_WORDS = ("plus_x", "minus_x", "plus_y", "minus_y")
+_NAME_RE = re.compile(r"^[a-z][a-z0-9_-]*$")
+_ID_RE = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")  # the case format's id rule
+# a position: a landmark's name, optionally "+ mm" or "- mm"
+_POS_RE = re.compile(
+    r"^\s*(?P<name>[a-z][a-z0-9 _-]*?)\s*(?:(?P<sign>[+-])\s*(?P<mm>\d+(?:\.\d*)?))?\s*$"
+)
+
+
+class RegionError(ValueError):
+    """A region folder that cannot be used: the file, the key and what is wrong."""
+
+    def __init__(self, file: Path | str, where: str | None, message: str):
+        self.file, self.where = str(file), where
+        super().__init__(f"{file}: {where}: {message}" if where else f"{file}: {message}")
 
 
 @dataclass
@@ -63,6 +75,7 @@ class CaseSpec:
     mistakes: str
     sweep_x_r: float = 30.0  # the short-axis sweep's track across the limb
     sweep_y_r: float = 50.0  # the long-axis sweep's track along the limb
+    axis_words: dict[str, str] | None = None  # case.json pad.axis_words
 
     def pad_to_recording(self) -> np.ndarray:
         """T_R<-P: x_P -> -y_R (proximal), y_P -> +x_R, z_P -> z_R (rigid, det +1)."""
@@ -77,387 +90,252 @@ class CaseSpec:
         return oy - y_r, x_r - ox
 
 
-WRIST_ANATOMY = """\
-# The volar wrist
+@dataclass
+class Region:
+    """One region folder, read: its phantom, presets and cases."""
 
-You are scanning the palm side of a **right** wrist, palm up, at the distal wrist crease.
+    name: str  # the folder's name = the cases' body_region
+    folder: Path
+    module: ModuleType  # anatomy.py: phantom(spacing_mm) and LANDMARKS
+    spacing_mm: float
+    probe: dict  # ProbeGeometry's fields
+    bmode: BModeParams
+    cases: list[CaseSpec]
+    order: int = 100
 
-- **The carpal tunnel** is a fibro-osseous canal. Its floor and walls are the carpal bones
-  (scaphoid tubercle and trapezium on the radial side, pisiform and the hook of the hamate
-  on the ulnar side); its roof is the **flexor retinaculum**, a thin bright band about 1 mm
-  thick stretched between them, 3–5 mm under the skin.
-- Through it run nine tendons and one nerve: **FDS** (flexor digitorum superficialis) in
-  two rows — middle and ring finger tendons superficial, index and little finger deep —,
-  **FDP** (profundus) in one row on the floor, **FPL** (flexor pollicis longus) radial and
-  deep, and the **median nerve**, the most superficial structure in the tunnel, on its
-  radial side between the FCR tendon and the FDS tendon of the middle finger.
-- **FCR** (flexor carpi radialis) runs in its own sheath, radial to the tunnel; **palmaris
-  longus** (absent in about one person in seven) lies superficial to the retinaculum.
-- Normal median nerve at the wrist: cross-sectional area about 9 mm² (7–13), an oval
-  roughly 3 times wider than it is thick; in the distal forearm it is rounder, about
-  6 mm², between the FDS and FDP muscle bellies.
-- Proximal to the crease the tunnel's floor becomes the **pronator quadratus** muscle
-  (about 13 mm below the skin, 12 mm thick here) lying on the volar surface of the
-  **radius** (radial side) and **ulna** (ulnar side).
-"""
+    @property
+    def phantom(self) -> Callable:
+        return self.module.phantom
 
-WRIST_READING = """\
-# How to read the image
+    def files(self) -> list[Path]:
+        """Every file the region's cases are made from (for the build's content hash)."""
+        return sorted(
+            p for p in self.folder.rglob("*") if p.is_file() and "__pycache__" not in p.parts
+        )
 
-- Orientation: the screen's left is the patient's right — for this right wrist, the
-  **radial (thumb) side is on the left**, the ulnar side on the right. Depth 3 cm, 12 MHz.
-- **Skin** is the bright line at the top; the thin dark band under it is subcutaneous fat.
-- **Bone** is a very bright curved line with a complete black **acoustic shadow** behind
-  it. At the crease, look for two bony humps at the sides — the scaphoid tubercle (left)
-  and the pisiform (right) — and the bright arch of the **retinaculum** between them.
-- **Tendons** in short axis are bright ovals finely stippled with dots (the fibre
-  bundles); in long axis they become bright, tightly packed parallel lines.
-- The **median nerve** is the flatter oval just under the retinaculum on the radial side.
-  Look inside it: a **honeycomb** of small dark dots (fascicles) in a brighter rim
-  (epineurium). It is less bright than the tendons next to it.
-- **Arteries** are black circles with a bright wall; the tissue right below them is
-  brighter than beside them (**posterior acoustic enhancement**: blood attenuates less
-  than tissue). The small black dots hugging the artery are its paired veins.
-- **Muscle** (pronator quadratus, FDS/FDP bellies proximally) is darker grey with scattered
-  bright dots and short lines (the perimysial septa, "starry night").
-"""
 
-WRIST_MISTAKES = """\
-# Common beginner mistakes
+# ---------------------------------------------------------------------------- loading
 
-- **Taking the nerve for a tendon.** Both are oval and echogenic. The nerve is the
-  honeycomb one, flatter, right under the retinaculum, and it stays bright when you tilt
-  the probe, while a tendon goes dark with a few degrees of tilt (anisotropy). Flexing the
-  fingers moves the tendons, not the nerve. Following it proximally, tendons turn into
-  muscle bellies but the nerve keeps its pattern.
-- **An oblique cut.** If the probe is not perpendicular to the nerve, the oval looks bigger
-  — an inflated cross-sectional area. Fan the probe until the nerve is smallest and
-  brightest before you measure.
-- **Losing the landmarks.** At the tunnel inlet you must see the scaphoid tubercle and
-  the pisiform together; if you see the radius and ulna you are proximal to the tunnel.
-- **Too much pressure** flattens the nerve and collapses the veins beside the arteries.
-- **Wrong side.** Check the marker: in this case the radial side must be on the left.
-"""
 
-THIGH_ANATOMY = """\
-# The femoral triangle
+class _Table:
+    """Typed access to one TOML table that raises RegionError naming the key."""
 
-You are scanning the front of the **right** thigh just below the inguinal crease, the
-patient supine with the hip slightly abducted and externally rotated.
+    def __init__(self, file: Path, obj, where: str, allowed: set[str]):
+        self.file, self.obj, self.where = file, obj, where
+        if not isinstance(obj, dict):
+            raise RegionError(file, where, "must be a table")
+        unknown = sorted(set(obj) - allowed)
+        if unknown:
+            known = ", ".join(sorted(allowed))
+            raise RegionError(file, where, f"unknown key {unknown[0]!r} (allowed: {known})")
 
-- Under the skin and 1 cm of subcutaneous fat lies the **fascia lata**, a bright line.
-- The femoral neurovascular bundle, from **lateral to medial: Nerve, Artery, Vein (NAV)**.
-- The **common femoral artery** is about 8–10 mm across, round, about 15 mm under the skin
-  in a slim adult (deeper with a higher BMI).
-- The **common femoral vein** lies medial to the artery, larger and oval (cross-section up
-  to about 100 mm²). The **great saphenous vein** joins it from the superficial medial
-  side just below the crease (the saphenofemoral junction).
-- The **femoral nerve** is 1–2 cm lateral to the artery, deeper, flat or triangular, lying
-  in the groove of the **iliopsoas** muscle under the fascia iliaca — separate from the
-  vessels, outside the femoral sheath.
-- About 4 cm below the crease the artery divides into the **superficial femoral** and
-  the **profunda femoris** (deep femoral) artery, which runs deeper and lateral.
-- Deep to all of this: iliopsoas laterally, **pectineus** medially, and the bright curve of
-  the **femoral head** with its shadow at the bottom of the image.
-"""
+    def err(self, key: str, message: str) -> RegionError:
+        return RegionError(self.file, f"{self.where}.{key}", message)
 
-THIGH_READING = """\
-# How to read the image
+    def str(self, key: str, required: bool = True, default: str = "") -> str:
+        if key not in self.obj:
+            if required:
+                raise self.err(key, "is required")
+            return default
+        v = self.obj[key]
+        if not isinstance(v, str) or not v.strip():
+            raise self.err(key, "must be a non-empty string")
+        return v
 
-- Orientation: the screen's left is the patient's right — for this right thigh, the
-  **lateral side is on the left**, so you see N–A–V from left to right. Depth 4.5 cm,
-  8 MHz.
-- The **artery** is the round black circle with the thickest, brightest wall; below it the
-  tissue is brighter than beside it (**posterior enhancement**).
-- The **vein** is the larger, oval black structure medial to it, with a thin wall; on a
-  real patient it collapses under gentle pressure and the artery does not.
-- The **nerve** is a flattened bright oval with small dark dots inside (fascicles) at the
-  top of the iliopsoas, lateral to the artery. It is easy to miss because it is as bright
-  as the fascia over it: look for the honeycomb.
-- **Muscles** (sartorius superficial and lateral, iliopsoas deep and lateral, pectineus
-  deep and medial) are dark grey with bright speckled septa and a bright outline (fascia).
-- **Fat** is dark with thin bright lines parallel to the skin.
-- In long axis the artery is a black tube with bright parallel walls; the profunda leaves
-  it downwards and laterally at the bifurcation.
-"""
+    def num(self, key: str, default: float | None = None, positive: bool = False) -> float:
+        if key not in self.obj:
+            if default is None:
+                raise self.err(key, "is required")
+            return default
+        v = self.obj[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise self.err(key, "must be a finite number")
+        if positive and v <= 0:
+            raise self.err(key, "must be > 0")
+        return float(v)
 
-THIGH_MISTAKES = """\
-# Common beginner mistakes
 
-- **Three vessels on the screen**: you are below the bifurcation (superficial femoral,
-  profunda and vein). Slide the probe cephalad (proximally) until there is one artery.
-- **Mixing up artery and vein.** The artery is round with a thick wall and pulsates; the
-  vein is oval, larger, medial and compresses completely with light pressure.
-- **Looking for the nerve next to the artery.** It is 1–2 cm lateral and deeper, under
-  the fascia iliaca; tilting the probe 10–30° cranially often brings it out.
-- **Wrong side of the screen.** With the marker to the patient's right the lateral side is
-  on the left for a right thigh; for a left thigh the order flips to V–A–N.
-- **Too little depth.** Start at 4–5 cm so you see the femoral head and iliopsoas, then
-  reduce.
-"""
+def _position(t: _Table, key: str, axis: int, landmarks: dict, default: float | None = None):
+    """A coordinate (mm, axis 0 = x, 1 = y): a number or "landmark [+|- mm]"."""
+    v = t.obj.get(key)
+    if not isinstance(v, str):
+        return t.num(key, default)
+    m = _POS_RE.match(v)
+    if not m or m["name"] not in landmarks:
+        known = ", ".join(repr(n) for n in landmarks) or "none"
+        raise t.err(key, f"{v!r} is not a number nor 'landmark [+|- mm]' (landmarks: {known})")
+    x = float(landmarks[m["name"]][axis])
+    if m["sign"]:
+        x = x + float(m["mm"]) if m["sign"] == "+" else x - float(m["mm"])
+    return x
 
-KNEE_ANATOMY = """\
-# The anterior knee above the patella
 
-You are scanning the front of a **right** knee, patient supine with the knee flexed about
-30° over a bolster, just above the patella.
+def _import_anatomy(folder: Path, name: str) -> ModuleType:
+    path = folder / "anatomy.py"
+    if not path.is_file():
+        raise RegionError(folder, None, "a region folder needs an anatomy.py")
+    if folder.parent == REGIONS_DIR:
+        module = importlib.import_module(f"husp.phantom.regions.{name}.anatomy")
+    else:  # a folder elsewhere (a region in the making, the tests)
+        spec = importlib.util.spec_from_file_location(f"husp_region_{name}_anatomy", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+    if not callable(getattr(module, "phantom", None)):
+        raise RegionError(path, None, "must define phantom(spacing_mm) -> Phantom")
+    landmarks = getattr(module, "LANDMARKS", {})
+    if not isinstance(landmarks, dict):
+        raise RegionError(path, "LANDMARKS", "must be a dict of name -> (x, y, z) mm")
+    return module
 
-- The **quadriceps tendon** is the common tendon of rectus femoris and the three vasti.
-  It is a flat band 6–7 mm thick, a few millimetres under the skin in the midline, and
-  inserts on the **superior pole of the patella**. It is multilayered (rectus femoris
-  superficial, the vasti medialis and lateralis in the middle, vastus intermedius deep),
-  so in long axis it is a stack of bright parallel lines.
-- Deep to its distal part lies the **quadriceps (suprapatellar) fat pad**, a triangle of
-  fat between the tendon, the superior pole and the recess. Proximally **vastus
-  intermedius** takes its place on the femur.
-- The **suprapatellar recess** (bursa) is the joint's pouch above the patella, between the
-  quadriceps fat pad in front and the **prefemoral fat pad** behind. Normally it is a
-  collapsed potential space with a trace of fluid, 1–2 mm at most; a joint effusion
-  collects here first.
-- The **femur**: proximally the flat anterior cortex of the metaphysis, distally the
-  **trochlea** — a lateral facet, higher and broader, and a medial facet either side of
-  the trochlear groove — covered by **hyaline cartilage**, 2–3 mm thick. With the knee
-  fully flexed the patella slides down and the trochlea comes out from under it.
-- The **patella** is a sesamoid bone in the tendon: its anterior surface lies about 5 mm
-  under the skin; below it the patellar tendon continues to the tibial tuberosity.
-"""
 
-KNEE_READING = """\
-# How to read the image
+def _teaching(folder: Path, t: _Table) -> dict[str, str]:
+    rel = t.str("teaching", required=False, default="teaching")
+    p = Path(rel)
+    if p.is_absolute() or ".." in p.parts:
+        raise t.err("teaching", f"must be a folder inside the region folder, got {rel!r}")
+    texts = {}
+    for name in TEACHING_TEXTS:
+        f = folder / p / f"{name}.md"
+        try:
+            texts[name] = f.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise t.err("teaching", f"{rel}/{name}.md cannot be read: {e}") from e
+        if not texts[name].strip():
+            raise t.err("teaching", f"{rel}/{name}.md is empty")
+    return texts
 
-- **Long axis** (probe sagittal in the midline, marker cephalad): proximal is on the
-  **left**, the patella on the right. Depth 3.5 cm, 12 MHz.
-- Top to bottom: the skin line, thin dark fat, then the **quadriceps tendon** — tightly
-  packed bright parallel fibrillar lines running across the screen, ending on the bright
-  curved **superior pole of the patella**, which throws a complete black shadow. The
-  tendon's lines stay bright only where the beam meets them at a right angle.
-- Under the tendon distally the **quadriceps fat pad** (grey, lobulated), then a thin black
-  line — the **suprapatellar recess** with its trace of fluid (brighter tissue right under
-  it: posterior enhancement) —, then the **prefemoral fat pad** and the smooth bright line
-  of the **femoral cortex** with its shadow. Proximally the pennate, speckled **vastus
-  intermedius** lies between tendon and femur.
-- **Short axis over the trochlea** (probe transverse just above the patella; in the clinic
-  with the knee fully flexed): the tendon is a bright flat oval in front; deep, the
-  trochlea is a bright **V or "seagull"** — lateral facet on the left (marker to the
-  patient's right), medial on the right, the groove between — and over it the
-  **cartilage** is a smooth, uniform **black band** of even thickness, sharply outlined by
-  the bright bone below and a thin bright line above (the soft-tissue–cartilage interface).
-- Measure the cartilage at the groove and on each facet, perpendicular to the bone.
-"""
 
-KNEE_MISTAKES = """\
-# Common beginner mistakes
+def _target(file: Path, obj, where: str, landmarks: dict) -> TargetSpec:
+    allowed = {f.name for f in fields(TargetSpec)}
+    t = _Table(file, obj, where, allowed)
+    target_id = t.str("id")
+    if not _ID_RE.match(target_id):
+        raise t.err("id", "must be lower-case letters, digits, '_', '-', '.'")
+    required = obj.get("required", [])
+    if not isinstance(required, list) or not all(isinstance(s, str) and s for s in required):
+        raise t.err("required", "must be a list of structure names")
+    return TargetSpec(
+        id=target_id,
+        title=t.str("title"),
+        description=t.str("description"),
+        x_r=_position(t, "x_r", 0, landmarks),
+        y_r=_position(t, "y_r", 1, landmarks),
+        yaw_deg=t.num("yaw_deg", 0.0),
+        roll_deg=t.num("roll_deg", 0.0),
+        pitch_deg=t.num("pitch_deg", 0.0),
+        tolerance_mm=t.num("tolerance_mm", 4.0, positive=True),
+        tolerance_deg=t.num("tolerance_deg", 10.0, positive=True),
+        required=list(required),
+    )
 
-- **Anisotropy taken for a tear.** The quadriceps tendon is bright only when the beam is
-  perpendicular to its fibres. Rock the probe heel-to-toe by 5–10° and the tendon turns
-  grey, then black, as if torn or tendinopathic — especially at the insertion, where the
-  fibres curve onto the patella. Before calling a hypoechoic area abnormal, rock and tilt
-  until the fibres are as bright as they get; true tendinopathy stays dark.
-- **The recess called an effusion.** A black sliver of 1–2 mm in the recess is normal.
-  Compare with the other knee, and scan with the knee slightly flexed, which pushes fluid up
-  into the recess; compress gently — fluid moves, fat pads do not.
-- **Too much pressure.** Heavy pressure squeezes a small effusion out of the recess and
-  flattens the fat pads. Use plenty of gel and let the probe float.
-- **Cartilage measured obliquely.** If the beam is not perpendicular to the bone surface
-  the cartilage band looks thicker and its edges blur; fan the probe until the bone line is
-  at its brightest and sharpest.
-- **Cartilage taken for fluid.** Both are black: cartilage has even thickness and follows
-  the bone's curve; fluid collects in the groove and the recess and changes with pressure.
-- **Too little flexion for the trochlea.** In extension the patella covers the trochlea
-  and its shadow hides it: flex the knee fully and scan just above the patella.
-"""
 
-CASES: list[CaseSpec] = [
-    CaseSpec(
-        id="wrist-carpal-tunnel",
-        title="Median nerve in the carpal tunnel (right wrist)",
-        description="Find the median nerve in short axis at the tunnel inlet, follow the "
-        "flexor tendons in long axis, and the nerve in the distal forearm.",
-        region="wrist",
-        pad_origin_r=(30.0, anatomy.WRIST_CREASE_Y),
-        sweep_x_r=29.0,
-        sweep_y_r=anatomy.WRIST_CREASE_Y,
-        targets=[
-            TargetSpec(
-                "median-nerve-sax",
-                "Median nerve, short axis, at the carpal tunnel inlet",
-                "Transverse at the distal wrist crease: the scaphoid tubercle on the left, "
-                "the pisiform on the right, the retinaculum arching between them and the "
-                "oval honeycomb nerve just under it on the radial side.",
-                x_r=29.0,
-                y_r=anatomy.WRIST_CREASE_Y + 1.0,
-                required=["median nerve", "flexor retinaculum", "scaphoid", "pisiform"],
-            ),
-            TargetSpec(
-                "flexor-tendons-lax",
-                "Flexor tendons, long axis",
-                "Rotate 90° from the short-axis view over the FDS tendon of the middle "
-                "finger: bright parallel fibrillar lines running under the retinaculum, "
-                "proximal on the left.",
-                x_r=27.8,
-                y_r=anatomy.WRIST_CREASE_Y - 4.0,
-                yaw_deg=90.0,
-                required=["FDS tendon (middle finger)", "flexor retinaculum"],
-            ),
-            TargetSpec(
-                "median-nerve-forearm-sax",
-                "Median nerve, short axis, distal forearm",
-                "Slide 2.5 cm proximally: the tendons become muscle bellies, the nerve keeps "
-                "its honeycomb between FDS and FDP, pronator quadratus and the radius and "
-                "ulna below.",
-                x_r=28.0,
-                y_r=anatomy.WRIST_CREASE_Y - 25.0,
-                required=["median nerve", "flexor digitorum superficialis muscle", "radius"],
-            ),
-        ],
-        anatomy=WRIST_ANATOMY,
-        reading=WRIST_READING,
-        mistakes=WRIST_MISTAKES,
-    ),
-    CaseSpec(
-        id="wrist-ulnar-radial",
-        title="Ulnar nerve in Guyon's canal and the radial artery (right wrist)",
-        description="Find the ulnar nerve and artery beside the pisiform, then the radial "
-        "artery 2 cm proximal to the crease.",
-        region="wrist",
-        pad_origin_r=(30.0, anatomy.WRIST_CREASE_Y),
-        sweep_x_r=36.0,
-        sweep_y_r=anatomy.WRIST_CREASE_Y,
-        targets=[
-            TargetSpec(
-                "ulnar-nerve-guyon-sax",
-                "Ulnar nerve and artery at the pisiform (Guyon's canal), short axis",
-                "Transverse at the pisiform: the pisiform's bright curve and shadow on the "
-                "right, the round fascicular ulnar nerve just radial to it, the ulnar artery "
-                "on the nerve's radial side, under the thin palmar carpal ligament.",
-                x_r=41.0,
-                y_r=anatomy.WRIST_CREASE_Y + 2.0,
-                required=["ulnar nerve", "ulnar artery", "pisiform"],
-            ),
-            TargetSpec(
-                "radial-artery-sax",
-                "Radial artery, short axis, 2 cm proximal to the crease",
-                "A round black lumen with a thick bright wall lateral to the FCR tendon, its "
-                "two small venae comitantes beside it, the radius at the bottom.",
-                x_r=19.0,
-                y_r=anatomy.WRIST_CREASE_Y - 20.0,
-                required=["radial artery", "flexor carpi radialis tendon", "radius"],
-            ),
-        ],
-        anatomy=WRIST_ANATOMY,
-        reading=WRIST_READING,
-        mistakes=WRIST_MISTAKES,
-    ),
-    CaseSpec(
-        id="femoral-triangle-sax",
-        title="Femoral nerve, artery and vein at the inguinal crease (right thigh)",
-        description="Find the femoral NAV in short axis at the crease, and recognise when "
-        "you have slid below the bifurcation.",
-        region="thigh",
-        pad_origin_r=(46.0, anatomy.THIGH_CREASE_Y),
-        sweep_x_r=46.0,
-        sweep_y_r=45.0,
-        targets=[
-            TargetSpec(
-                "femoral-nav-sax",
-                "Femoral nerve, artery and vein, short axis at the crease",
-                "One round artery in the middle, the larger oval vein medial (right), the "
-                "flat bright honeycomb nerve 1–2 cm lateral (left) on the iliopsoas.",
-                x_r=46.0,
-                y_r=anatomy.THIGH_CREASE_Y + 2.0,
-                required=["femoral nerve", "femoral artery", "femoral vein"],
-            ),
-            TargetSpec(
-                "below-bifurcation-sax",
-                "Below the bifurcation: superficial and deep femoral arteries",
-                "Slide 5 cm distally: two arteries (superficial femoral in front, profunda "
-                "deeper and lateral) beside the vein. This is the view to recognise and "
-                "leave for a femoral nerve block or a common femoral puncture.",
-                x_r=46.0,
-                y_r=anatomy.THIGH_BIFURCATION_Y + 15.0,
-                required=["femoral artery", "profunda femoris artery", "femoral vein"],
-            ),
-        ],
-        anatomy=THIGH_ANATOMY,
-        reading=THIGH_READING,
-        mistakes=THIGH_MISTAKES,
-    ),
-    CaseSpec(
-        id="femoral-vessels-lax",
-        title="Femoral artery and vein in long axis (right thigh)",
-        description="Follow the common femoral artery in long axis to its bifurcation, and "
-        "the femoral vein to the saphenofemoral junction.",
-        region="thigh",
-        pad_origin_r=(46.0, anatomy.THIGH_CREASE_Y),
-        sweep_x_r=52.0,
-        sweep_y_r=40.0,
-        targets=[
-            TargetSpec(
-                "cfa-bifurcation-lax",
-                "Common femoral artery to its bifurcation, long axis",
-                "Rotate 90° over the artery: a black tube with bright parallel walls, "
-                "proximal on the left; the profunda leaves it downwards and laterally.",
-                x_r=46.0,
-                y_r=anatomy.THIGH_BIFURCATION_Y - 3.0,
-                yaw_deg=90.0,
-                required=["femoral artery", "profunda femoris artery"],
-            ),
-            TargetSpec(
-                "femoral-vein-lax",
-                "Femoral vein and the saphenofemoral junction, long axis",
-                "Slide medially over the vein: a wider black tube with thin walls; the "
-                "great saphenous vein joins it from the superficial side near the crease.",
-                x_r=59.5,
-                y_r=anatomy.THIGH_CREASE_Y + 18.0,
-                yaw_deg=90.0,
-                required=["femoral vein", "great saphenous vein"],
-            ),
-        ],
-        anatomy=THIGH_ANATOMY,
-        reading=THIGH_READING,
-        mistakes=THIGH_MISTAKES,
-    ),
-    CaseSpec(
-        id="knee-suprapatellar",
-        title="Quadriceps tendon, suprapatellar recess and trochlear cartilage (right knee)",
-        description="Long axis of the quadriceps tendon to the patella with the fat pads and "
-        "the suprapatellar recess; short axis of the distal femoral (trochlear) cartilage.",
-        region="knee",
-        pad_origin_r=(anatomy.KNEE_MID_X, anatomy.KNEE_POLE_Y),
-        sweep_x_r=anatomy.KNEE_MID_X,
-        sweep_y_r=45.0,
-        targets=[
-            TargetSpec(
-                "quadriceps-tendon-lax",
-                "Quadriceps tendon to the patella, long axis",
-                "Probe sagittal in the midline, marker cephalad: the fibrillar quadriceps "
-                "tendon onto the superior pole of the patella (right, with its shadow); "
-                "under it the quadriceps fat pad, the thin black suprapatellar recess, the "
-                "prefemoral fat pad and the femoral cortex.",
-                x_r=anatomy.KNEE_MID_X,
-                y_r=45.0,
-                yaw_deg=90.0,
-                required=[
-                    "quadriceps tendon",
-                    "patella",
-                    "quadriceps fat pad",
-                    "suprapatellar recess",
-                    "prefemoral fat pad",
-                    "femur",
-                ],
-            ),
-            TargetSpec(
-                "trochlear-cartilage-sax",
-                "Femoral trochlear cartilage, short axis",
-                "Probe transverse just above the patella: the trochlea's bright V, lateral "
-                "facet on the left, covered by the even black band of hyaline cartilage.",
-                x_r=anatomy.KNEE_MID_X,
-                y_r=44.0,
-                required=["femoral trochlear cartilage", "femur", "quadriceps tendon"],
-            ),
-        ],
-        anatomy=KNEE_ANATOMY,
-        reading=KNEE_READING,
-        mistakes=KNEE_MISTAKES,
-    ),
-]
+def _axis_words(t: _Table) -> dict[str, str] | None:
+    if "axis_words" not in t.obj:
+        return None
+    w = _Table(t.file, t.obj["axis_words"], f"{t.where}.axis_words", set(AXIS_WORDS))
+    return {k: w.str(k) for k in AXIS_WORDS}
+
+
+def load_region(folder: str | Path) -> Region:
+    """Read one region folder (its cases.toml, teaching text and anatomy module)."""
+    folder = Path(folder).resolve()
+    name = folder.name
+    file = folder / CASES_FILE
+    if not _NAME_RE.match(name):
+        raise RegionError(folder, None, "a region folder's name must be [a-z][a-z0-9_-]*")
+    try:
+        raw = tomllib.loads(file.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise RegionError(file, None, f"cannot be read: {e}") from e
+    except tomllib.TOMLDecodeError as e:
+        raise RegionError(file, None, f"not valid TOML: {e}") from e
+    top = _Table(file, raw, "(top level)", {"region", "cases"})
+    if "region" not in raw:
+        raise top.err("region", "is required")
+    region_keys = {"order", "spacing_mm", "probe", "bmode", "axis_words"}
+    r = _Table(file, raw["region"], "region", region_keys)
+    order = raw["region"].get("order", 100)
+    if isinstance(order, bool) or not isinstance(order, int):
+        raise r.err("order", "must be an integer")
+    probe_keys = ("width_mm", "depth_mm", "mm_per_px")
+    probe_t = _Table(file, raw["region"].get("probe"), "region.probe", set(probe_keys))
+    probe = {k: probe_t.num(k, positive=True) for k in probe_keys}
+    bmode_raw = raw["region"].get("bmode", {})
+    bmode_t = _Table(file, bmode_raw, "region.bmode", {f.name for f in fields(BModeParams)})
+    for k, v in bmode_raw.items():
+        if k == "seed" and (isinstance(v, bool) or not isinstance(v, int)):
+            raise bmode_t.err(k, "must be an integer")
+        bmode_t.num(k)
+    bmode = BModeParams(**bmode_raw)
+    words = _axis_words(r)
+    module = _import_anatomy(folder, name)
+    landmarks = module.__dict__.get("LANDMARKS", {})
+
+    cases_raw = raw.get("cases")
+    if not isinstance(cases_raw, list) or not cases_raw:
+        raise top.err("cases", "must be a list of at least one [[cases]] table")
+    case_keys = {
+        "id", "title", "description", "pad_origin_r", "sweep_x_r", "sweep_y_r", "teaching",
+        "targets",
+    }  # fmt: skip
+    cases = []
+    for i, obj in enumerate(cases_raw):
+        c = _Table(file, obj, f"cases[{i}]", case_keys)
+        case_id = c.str("id")
+        if not _ID_RE.match(case_id):
+            raise c.err("id", "must be lower-case letters, digits, '_', '-', '.'")
+        origin = obj.get("pad_origin_r")
+        if isinstance(origin, str):  # a landmark: its x and y
+            origin = [origin, origin]
+        if not isinstance(origin, list) or len(origin) != 2:
+            raise c.err("pad_origin_r", "must be a landmark or [x, y] (mm or landmarks)")
+        xy = dict(zip("xy", origin, strict=True))
+        o = _Table(file, xy, c.where + ".pad_origin_r", {"x", "y"})
+        targets_raw = obj.get("targets")
+        if not isinstance(targets_raw, list) or not targets_raw:
+            raise c.err("targets", "must be a list of at least one [[cases.targets]] table")
+        targets = [
+            _target(file, t, f"cases[{i}].targets[{j}]", landmarks)
+            for j, t in enumerate(targets_raw)
+        ]
+        text = _teaching(folder, c)
+        cases.append(
+            CaseSpec(
+                id=case_id,
+                title=c.str("title"),
+                description=c.str("description"),
+                region=name,
+                pad_origin_r=(_position(o, "x", 0, landmarks), _position(o, "y", 1, landmarks)),
+                targets=targets,
+                anatomy=text["anatomy"],
+                reading=text["reading"],
+                mistakes=text["mistakes"],
+                sweep_x_r=_position(c, "sweep_x_r", 0, landmarks, 30.0),
+                sweep_y_r=_position(c, "sweep_y_r", 1, landmarks, 50.0),
+                axis_words=words,
+            )
+        )
+    return Region(
+        name, folder, module, r.num("spacing_mm", positive=True), probe, bmode, cases, order
+    )
+
+
+def discover(root: str | Path = REGIONS_DIR) -> dict[str, Region]:
+    """Every region folder under root (one with a cases.toml), in their `order` (then name).
+    Case ids are unique across regions."""
+    regions = [load_region(p) for p in sorted(Path(root).iterdir()) if (p / CASES_FILE).is_file()]
+    regions.sort(key=lambda r: (r.order, r.name))
+    seen: dict[str, str] = {}
+    for r in regions:
+        for c in r.cases:
+            if c.id in seen:
+                raise RegionError(
+                    r.folder / CASES_FILE, c.id, f"case id already used by region {seen[c.id]!r}"
+                )
+            seen[c.id] = r.name
+    return {r.name: r for r in regions}
+
+
+REGIONS: dict[str, Region] = discover()
+CASES: list[CaseSpec] = [c for r in REGIONS.values() for c in r.cases]
