@@ -20,7 +20,7 @@ interface CaseSummary {
 }
 
 interface CaseInfo extends CaseSummary {
-  pad: { x_range_mm: [number, number]; y_range_mm: [number, number]; pad_to_recording: number[][] };
+  pad: { x_range_mm: [number, number]; y_range_mm: [number, number]; pad_to_recording: number[][]; axis_words?: PadWords | null };
   probe: { width_mm: number; depth_mm: number; mm_per_px: number };
   image_source: string;
   structures: { name: string; kind: string; colour: string; description: string }[];
@@ -183,7 +183,7 @@ async function selectCase(id: string): Promise<void> {
   const [x0, x1] = info.pad.x_range_mm;
   const [y0, y1] = info.pad.y_range_mm;
   padMouse.bounds = { x_min: x0, x_max: x1, y_min: y0, y_max: y1 };
-  state.words = anatomicalWords(info.body_region, info.pad.pad_to_recording) ?? DEFAULT_WORDS;
+  state.words = anatomicalWords(info.pad.axis_words) ?? DEFAULT_WORDS;
   padMouse.recentre(); // start at the pad's centre: the trainee has to find the target
   const sel = $("target-select") as HTMLSelectElement;
   sel.innerHTML = "";

@@ -59,28 +59,11 @@ export function pathSteps(t: TargetState, words: PadWords = DEFAULT_WORDS): Step
   return steps;
 }
 
-/** Anatomical words for the pad's directions, for cases whose recording frame is the
- *  bundled phantoms' anatomical one (x across the limb: radial -> ulnar at the wrist,
- *  lateral -> medial at the thigh; y proximal -> distal; z into the skin). The pad's x and y
- *  axes in that frame are the first two columns of pad_to_recording. */
-export function anatomicalWords(region: string, padToRecording: number[][]): PadWords | null {
-  const across: Record<string, [string, string]> = {
-    wrist: ["toward the ulnar side", "toward the radial side"],
-    forearm: ["toward the ulnar side", "toward the radial side"],
-    thigh: ["medially", "laterally"],
-    groin: ["medially", "laterally"],
-    knee: ["medially", "laterally"],
-  };
-  const a = across[region.toLowerCase()];
-  if (!a) return null;
-  const word = (col: number): [string, string] | null => {
-    const v = [padToRecording[0][col], padToRecording[1][col], padToRecording[2][col]];
-    if (Math.abs(v[0]) > 0.9) return v[0] > 0 ? a : [a[1], a[0]];
-    if (Math.abs(v[1]) > 0.9) return v[1] > 0 ? ["distally", "proximally"] : ["proximally", "distally"];
-    return null;
-  };
-  const x = word(0);
-  const y = word(1);
-  if (!x || !y) return null;
-  return { plus_x: x[0], minus_x: x[1], plus_y: y[0], minus_y: y[1] };
+/** The words for the pad's directions that the case gives (case.json pad.axis_words, e.g.
+ *  "proximally" for +x on a limb), or null when it gives none (an imported recording):
+ *  then the generic DEFAULT_WORDS. */
+export function anatomicalWords(axisWords: PadWords | null | undefined): PadWords | null {
+  if (!axisWords) return null;
+  const { plus_x, minus_x, plus_y, minus_y } = axisWords;
+  return plus_x && minus_x && plus_y && minus_y ? { plus_x, minus_x, plus_y, minus_y } : null;
 }
