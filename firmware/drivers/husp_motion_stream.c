@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -56,12 +57,21 @@ int husp_motion_parse_line(const char *line, HuspMotionRecord *rec, char *err, s
         char *end;
         errno = 0;
         v[i] = strtod(p, &end);
-        if (end == p || errno == ERANGE) {
+        if (end == p) {
             snprintf(err, nerr, "field %d is not a number", i + 1);
             return -1;
         }
-        if (!isfinite(v[i])) {
+        /* ERANGE is also set for an underflow (glibc: any subnormal result, e.g. the
+         * 4.8e-322 a decaying value reaches): that is a number near 0, kept as it is. Only
+         * an overflow is out of range: of the double (strtod returns HUGE_VAL), or of the
+         * float a sensor field is stored in. */
+        const bool overflow = errno == ERANGE && fabs(v[i]) > 1.0;
+        if (!overflow && !isfinite(v[i])) {
             snprintf(err, nerr, "field %d is not finite", i + 1);
+            return -1;
+        }
+        if (overflow || (i > 0 && fabs(v[i]) > (double)FLT_MAX)) {
+            snprintf(err, nerr, "field %d is out of range", i + 1);
             return -1;
         }
         while (*end == ' ' || *end == '\t') end++;

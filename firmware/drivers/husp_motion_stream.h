@@ -5,7 +5,8 @@
  * then one line per instant: time s, gyro rad/s, accel m/s^2, mag uT (probe frame, as the
  * sensing elements see them) and the true Euler angles in degrees. Lines starting with '#'
  * and empty lines are skipped. A malformed line (wrong field count, not a number, not
- * finite, time going backwards, too long) is counted and skipped, its line number kept;
+ * finite, out of range -- an overflow; an underflow is a number near 0 --, time going
+ * backwards, too long) is counted and skipped, its line number kept;
  * a header with other columns is refused (a foreign file).
  *
  * Works on a file or a pipe/FIFO; opened non-blocking, next() returns HUSP_MS_AGAIN when a

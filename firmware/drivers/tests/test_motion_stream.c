@@ -191,12 +191,36 @@ static void test_drive_emulator(void)
     husp_motion_stream_close(&ms);
 }
 
+
+/* An underflow is a number near 0 (glibc's strtod sets ERANGE for subnormals such as a
+ * decaying follower's 4.9e-324); only an overflow, of the double or of the float a sensor
+ * field is stored in, is out of range. */
+static void test_parse_underflow_and_overflow(void)
+{
+    HuspMotionRecord r;
+    char err[96];
+    HUSP_CHECK(husp_motion_parse_line("0.1,4.9e-324,0,0,0,-4.8e-322,-9.8,20,0,40,1e-320,0,0", &r,
+                                      err, sizeof err) == 0);
+    HUSP_CHECK(r.gyr[0] == 0.0f && r.acc[1] == 0.0f && r.euler_deg[0] == 0.0f);
+    HUSP_CHECK_NEAR(r.acc[2], -9.8, 1e-6);
+    HUSP_CHECK(husp_motion_parse_line("1e-310,1e-39,0,0,0,0,-9.8,20,0,40,0,0,0", &r, err,
+                                      sizeof err) == 0);
+    HUSP_CHECK(r.t_s >= 0.0 && r.t_s < 1e-300 && r.gyr[0] < 1e-38f);
+    HUSP_CHECK(husp_motion_parse_line("0.1,0,0,0,0,1e999,-9.8,20,0,40,0,0,0", &r, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "field 6") && strstr(err, "out of range"));
+    HUSP_CHECK(husp_motion_parse_line("0.1,0,0,0,0,0,-9.8,20,0,4e38,0,0,0", &r, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "field 10") && strstr(err, "out of range"));
+    HUSP_CHECK(husp_motion_parse_line("0.1,0,0,0,0,0,-9.8,20,0,x,0,0,0", &r, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "field 10 is not a number"));
+}
+
 int main(void)
 {
     HUSP_RUN(test_garbage_interleaved);
     HUSP_RUN(test_named_fifo_waits_for_writer);
     HUSP_RUN(test_drive_emulator);
     HUSP_RUN(test_parse_and_skip);
+    HUSP_RUN(test_parse_underflow_and_overflow);
     HUSP_RUN(test_foreign_header_and_long_line);
     HUSP_RUN(test_nonblocking_pipe);
     return husp_test_report();
