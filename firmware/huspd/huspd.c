@@ -65,6 +65,9 @@ static void send_status(Huspd *d, int64_t now_ns)
     HuspWireStatus *s = &m.u.status;
     s->t_us = rel_us(d, now_ns);
     s->status = d->flags | (d->overrun_since_status ? HUSP_ST_OVERRUN : 0u);
+    if (d->have_stream && d->stream.bad_lines != d->stream_bad_reported)
+        s->status |= HUSP_ST_STREAM_ERROR; /* the reason is in the log (drive_emulator) */
+    d->stream_bad_reported = d->stream.bad_lines;
     s->ticks = d->ticker.ticks;
     s->overruns = d->ticker.overruns;
     s->ticks_skipped = d->ticker.skipped;
@@ -76,7 +79,7 @@ static void send_status(Huspd *d, int64_t now_ns)
     s->rx_errors = d->rx.stats.crc_errors + d->rx.stats.cobs_errors + d->rx.stats.oversize +
                    d->rx.stats.malformed + d->rx.stats.unsupported;
     s->last_error = d->last_error;
-    d->reported_flags = s->status & ~(uint32_t)HUSP_ST_OVERRUN;
+    d->reported_flags = s->status & ~(uint32_t)(HUSP_ST_OVERRUN | HUSP_ST_STREAM_ERROR);
     d->overrun_since_status = false;
     send_msg(d, &m);
 }

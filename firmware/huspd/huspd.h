@@ -33,6 +33,7 @@ typedef struct Huspd {
     HuspMpuEmu emu;
     HuspMotionStream stream;
     bool have_stream, stream_live, stream_ended;
+    uint32_t stream_bad_reported; /* stream.bad_lines at the last STATUS (STREAM_ERROR) */
     HuspMpu9150Config dev_cfg;
     HuspMpu9150 dev;
     bool dev_ready;

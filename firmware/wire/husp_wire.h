@@ -46,6 +46,8 @@ enum {
     HUSP_ST_CALIB_REJECTED = 1u << 6,  /* a calibration file exists but was refused */
     HUSP_ST_FUSION_INIT = 1u << 7,     /* the filter is not started yet (no attitude) */
     HUSP_ST_EMULATOR = 1u << 8,        /* the sensor is the chip emulator (virtual probe) */
+    HUSP_ST_STREAM_ERROR = 1u << 9,    /* the emulator's motion stream rejected a line since
+                                          the previous STATUS (STATUS frames only) */
 };
 
 /* HELLO capability bits. */

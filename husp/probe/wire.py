@@ -44,6 +44,7 @@ class Status(enum.IntFlag):
     CALIB_REJECTED = 1 << 6
     FUSION_INIT = 1 << 7
     EMULATOR = 1 << 8
+    STREAM_ERROR = 1 << 9  # STATUS only: the emulator's motion stream rejected a line
 
 
 class Capability(enum.IntFlag):

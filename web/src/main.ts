@@ -269,10 +269,10 @@ function renderStatus(): void {
     banner.classList.remove("hidden");
   } else if (s) {
     const disconnected = s.state === "disconnected" || s.state === "searching" || s.state === "failed";
-    cls = disconnected ? "bad" : s.state === "manual" ? "info" : "ok";
+    cls = disconnected ? "bad" : s.state === "manual" ? "info" : s.state === "degraded" ? "warn" : "ok";
     const rate = s.kind === "none" ? "" : ` · ${s.rate_hz.toFixed(0)} Hz`;
     const errs = s.drops || s.crc_errors ? ` · ${s.drops} dropped · ${s.crc_errors} CRC` : "";
-    text = disconnected ? `probe disconnected` : `${s.label}${rate}${errs}`;
+    text = disconnected ? `probe disconnected` : `${s.label}${rate}${errs}${s.state === "degraded" ? ` · ${s.detail}` : ""}`;
     banner.classList.toggle("hidden", !disconnected);
     const offline = disconnected ? "Probe disconnected — last image held" : "";
     if (offline !== us.offline) {
