@@ -70,3 +70,37 @@ def test_live_lines_for_a_turning_pose():
     np.testing.assert_allclose(d[1:, 3], rate, rtol=1e-4)
     np.testing.assert_allclose(d[:, 6], -SALAMANCA.gravity, atol=1e-5)
     np.testing.assert_allclose(d[:, 12], np.degrees(rate * d[:, 0]), atol=1e-4)
+
+
+def test_a_subnormal_value_is_written_as_zero():
+    # Issue 14.1: a decaying value's residue (4.8e-322) was printed in full; huspd's reader
+    # (glibc strtod: ERANGE) refused the line. The reader keeps sensor values as float32:
+    # anything below its smallest normal number is written as 0.
+    from husp.probe.virtual import format_stream_line
+    from husp.sim.stream import format_line
+
+    line = format_line(1.5, (4.9e-324, -4.8e-322, 1e-39), (0, 2.2e-308, -9.8), (20, 0, 1e-5),
+                       (1e-320, 0.0, 0.1))  # fmt: skip
+    assert line == "1.500000,0,0,0,0,0,-9.8,20,0,1e-05,0.00000,0.00000,5.72958"
+    assert format_stream_line(1.5, (4.9e-324, -4.8e-322, 1e-39), (0, 2.2e-308, -9.8),
+                              (20, 0, 1e-5), (1e-320, 0.0, 0.1)) == line  # fmt: skip
+
+
+def test_live_lines_stamp_a_late_tick_with_its_time_and_do_not_burst():
+    # A live reader (huspd) holds the latest line: a late tick carries its real time and
+    # the motion since the previous one; the missed ticks are not sent afterwards.
+    now = [0.0]
+
+    def sleep(dt):
+        now[0] += dt + (0.1 if 0.5 < now[0] < 0.51 else 0.0)  # one 100 ms hold-up
+
+    rate = np.radians(30.0)
+    lines = list(
+        live_lines(lambda t: ([0.0, 0.0, rate * t], [0.0, 0.0, 0.0]), 200.0,
+                   clock=lambda: now[0], sleep=sleep, max_samples=200)
+    )  # fmt: skip
+    d = np.array([[float(v) for v in ln.split(",")] for ln in lines])
+    gaps = np.diff(d[:, 0])
+    assert gaps.max() > 0.1 and gaps.min() > 0.004  # the late tick, and no burst after it
+    np.testing.assert_allclose(d[1:, 3], rate, rtol=1e-4)  # the rate over the real interval
+    np.testing.assert_allclose(d[:, 12], np.degrees(rate * d[:, 0]), atol=1e-4)

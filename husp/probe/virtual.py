@@ -34,14 +34,11 @@ def huspd_path() -> Path:
 
 
 def format_stream_line(t: float, gyr, acc, mag, euler_rad) -> str:
-    """One motion-stream line (the contract's columns; angles in degrees)."""
-    import math
+    """One motion-stream line (the contract's columns; angles in degrees): the simulator's
+    one formatter, husp.sim.stream.format_line."""
+    from husp.sim.stream import format_line  # imported on first use: it takes a second
 
-    vals = [*gyr, *acc, *mag]
-    degs = [math.degrees(a) for a in euler_rad]
-    return (
-        f"{t:.6f}," + ",".join(f"{v:.7g}" for v in vals) + "," + ",".join(f"{d:.5f}" for d in degs)
-    )
+    return format_line(t, gyr, acc, mag, euler_rad)
 
 
 def export_profile(

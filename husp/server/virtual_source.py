@@ -3,34 +3,39 @@ VirtualProbe: `huspd --emulator`, the MPU-9150/AK8975 register emulator + the C 
 writing wire frames to a pseudo-terminal, which the server opens exactly like a USB serial
 port.
 
-The daemon's sensor input is the simulator's live motion stream (husp.sim.stream.live_lines)
-on its stdin: the orientation the page asks for (keys, drag) becomes gyro, accelerometer and
-magnetometer lines at 200 Hz, so what comes back is what the firmware fused from them. With
-`motion=FILE` the daemon plays a recorded motion-stream CSV instead.
+The daemon's sensor input is the simulator's live motion stream on its stdin, written by a
+feeder process of its own (husp.server.virtual_feed: a hand-like follower and
+husp.sim.stream.live_lines): the orientation the page asks for (keys, drag) becomes gyro,
+accelerometer and magnetometer lines at 200 Hz, so what comes back is what the firmware
+fused from them. With `motion=FILE` the daemon plays a recorded motion-stream CSV instead.
 
 If the daemon ends (killed, crashed: the virtual probe's "unplug") the source shows
 "disconnected" and starts a new one after RESTART_S: the re-plug.
 """
 
 import asyncio
+import contextlib
 import logging
 import math
-import threading
+import os
+import subprocess
+import sys
+import time
 
+from husp.probe import wire
+from husp.server import virtual_feed
 from husp.server.serial_source import SerialProbeSource
-from husp.sim.stream import live_lines  # here, not in the feeder: importing takes a second
+from husp.server.virtual_feed import (  # noqa: F401 (the follower's figures, for tests and docs)
+    HAND_HZ,
+    MAX_TURN_ACCEL_DEG_S2,
+    MAX_TURN_RATE_DEG_S,
+    HandFollower,
+)
 
 log = logging.getLogger("husp.server.virtual")
 
 RESTART_S = 3.0  # the virtual probe's "re-plug" after it ended: long enough to see
-STREAM_RATE_HZ = 200.0
-# The page's keys ask for a new orientation at once; a hand turns a probe smoothly and at a
-# finite rate. The virtual probe follows the request like a hand would: a critically damped
-# second-order follower (natural frequency HAND_HZ) with its rate capped well inside the
-# MPU-9150's +-250 deg/s gyro range. A jump would saturate the gyro and change the rate
-# between the daemon's reads, which no real probe does.
-HAND_HZ = 1.5
-MAX_TURN_RATE_DEG_S = 150.0
+FEED_STOP_S = 2.0  # the feeder process ends by itself when its input closes; else killed
 
 
 class VirtualProbeSource(SerialProbeSource):
@@ -43,10 +48,12 @@ class VirtualProbeSource(SerialProbeSource):
         self.motion = motion
         self.probe = None  # husp.probe.virtual.VirtualProbe while one runs
         self.restarts = 0
+        self.stream_error_reports = 0  # STATUS frames with STREAM_ERROR
         self.state = "starting"
-        # the orientation asked for (rad), read by the stream thread
+        # the orientation asked for (rad); the feeder process gets it as a line
         self._euler = (0.0, 0.0, 0.0)
-        self._lock = threading.Lock()
+        self.feeder: subprocess.Popen | None = None
+        self.feeder_lost_targets = 0
 
     @property
     def label(self) -> str:
@@ -57,45 +64,69 @@ class VirtualProbeSource(SerialProbeSource):
         p = self.probe
         st["pid"] = p.process.pid if p is not None and p.running else None
         st["restarts"] = self.restarts
+        st["stream_error_reports"] = self.stream_error_reports
         return st
 
     def orient(self, roll_deg: float, pitch_deg: float, yaw_deg: float) -> None:
-        with self._lock:
-            self._euler = (math.radians(roll_deg), math.radians(pitch_deg), math.radians(yaw_deg))
+        self._euler = (math.radians(roll_deg), math.radians(pitch_deg), math.radians(yaw_deg))
+        self._send_target()
 
-    def _feed(self, probe) -> None:
-        """Live motion lines into the daemon's stdin until it goes away."""
-        # the daemon's probe starts level, pointing north; the page may already have asked
-        # for another orientation by the time this thread runs: turn to it, don't jump
-        current = [0.0, 0.0, 0.0]
-        rate = [0.0, 0.0, 0.0]
-        last_t = 0.0
-        w = 2 * math.pi * HAND_HZ
-        max_rate = math.radians(MAX_TURN_RATE_DEG_S)
-
-        def pose(t: float):
-            nonlocal last_t
-            with self._lock:
-                target = list(self._euler)
-            dt = max(t - last_t, 0.0)
-            for i in range(3):
-                d = target[i] - current[i]
-                if i == 2:  # yaw wraps: turn the short way
-                    d = (d + math.pi) % (2 * math.pi) - math.pi
-                rate[i] += (w * w * d - 2 * w * rate[i]) * dt
-                rate[i] = max(-max_rate, min(max_rate, rate[i]))
-                current[i] += rate[i] * dt
-            current[2] = (current[2] + math.pi) % (2 * math.pi) - math.pi
-            last_t = t
-            return list(current), [0.0, 0.0, 0.0]
-
-        try:
-            for line in live_lines(pose, STREAM_RATE_HZ):
-                if not probe.running:
-                    return
-                probe.feed(line)
-        except (BrokenPipeError, OSError, ValueError, RuntimeError):
+    def _send_target(self) -> None:
+        f = self.feeder
+        if f is None or f.stdin is None or f.poll() is not None:
             return
+        r, p, y = (math.degrees(a) for a in self._euler)
+        try:  # non-blocking: the feeder reads all the time; a full pipe means it hangs
+            os.write(f.stdin.fileno(), f"{r:.6f} {p:.6f} {y:.6f}\n".encode())
+        except BlockingIOError:
+            self.feeder_lost_targets += 1
+        except OSError:
+            pass  # the feeder is gone: the session ends with the daemon
+
+    def motion_lines(self, clock=time.monotonic, sleep=time.sleep, max_samples=None):
+        """The live motion stream the feeder process writes, for what this source was asked
+        (in this process: for tests, with an injected clock)."""
+        return virtual_feed.motion_lines(lambda: self._euler, clock, sleep, max_samples)
+
+    def _start_feeder(self, probe) -> subprocess.Popen:
+        """`python -m husp.server.virtual_feed`, its stdout huspd's stdin."""
+        f = subprocess.Popen(
+            [sys.executable, "-m", "husp.server.virtual_feed"],
+            stdin=subprocess.PIPE,
+            stdout=probe.process.stdin,
+        )
+        os.set_blocking(f.stdin.fileno(), False)
+        self.feeder = f
+        self._send_target()  # the page may have asked already
+        return f
+
+    def _stop_feeder(self) -> None:
+        f, self.feeder = self.feeder, None
+        if f is None:
+            return
+        with contextlib.suppress(OSError):
+            f.stdin.close()  # its end of input: it stops
+        try:
+            f.wait(FEED_STOP_S)
+        except subprocess.TimeoutExpired:
+            f.kill()
+            f.wait()
+
+    def _handle(self, msg: wire.Message, t_ns: int) -> None:
+        super()._handle(msg, t_ns)
+        if not isinstance(msg, wire.StatusReport):
+            return
+        # STREAM_ERROR: the daemon's motion stream refused lines since its previous STATUS
+        # (once a second). The probe then holds its last good input: say so until a STATUS
+        # comes without it, rather than look healthy.
+        if msg.status & wire.Status.STREAM_ERROR:
+            self.stream_error_reports += 1
+            if self.state in ("connected", "degraded"):
+                self.state = "degraded"
+                # short: the page shows it in the status pill (huspd's log has line + why)
+                self.detail = "motion stream rejects lines: input held (see huspd's log)"
+        elif self.state == "degraded":
+            self.state, self.detail = "connected", ""
 
     def _start(self):
         from husp.probe.virtual import VirtualProbe
@@ -119,7 +150,10 @@ class VirtualProbeSource(SerialProbeSource):
                 continue
             self.probe = probe
             if self.motion is None:
-                threading.Thread(target=self._feed, args=(probe,), daemon=True).start()
+                try:
+                    await loop.run_in_executor(None, self._start_feeder, probe)
+                except OSError as e:
+                    log.error("virtual probe: the motion feeder cannot start: %s", e)
             log.info("virtual probe pid %d on %s at %g Hz", probe.process.pid, probe.port,
                      self.rate_hz)  # fmt: skip
             self.port = probe.port
@@ -127,6 +161,7 @@ class VirtualProbeSource(SerialProbeSource):
             code = probe.process.poll()
             self.state = "disconnected"
             self.detail = "virtual probe ended" + (f" (exit {code})" if code is not None else "")
+            await loop.run_in_executor(None, self._stop_feeder)
             await loop.run_in_executor(None, probe.stop)
             self.port = None
             await asyncio.sleep(RESTART_S)
@@ -134,6 +169,7 @@ class VirtualProbeSource(SerialProbeSource):
 
     async def close(self) -> None:
         await super().close()
+        self._stop_feeder()
         if self.probe is not None:
             self.probe.stop()
         self.probe = None

@@ -8,6 +8,7 @@ which is the C emulator's), and the true Euler angles in degrees.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
@@ -24,10 +25,28 @@ HEADER = "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
 MIN_RATE_HZ = 200.0
 
 
+# The reader keeps the sensor columns as float32: a magnitude below float32's smallest
+# normal number carries nothing a sensor can mean, and a subnormal double printed in full
+# (4.8e-322, the residue of a decaying value) is what strtod flags with ERANGE.
+FLOAT32_TINY = 1.1754943508222875e-38
+
+
+def _sensor_value(v: float) -> str:
+    v = float(v)
+    return "0" if abs(v) < FLOAT32_TINY else f"{v:.7g}"
+
+
 def format_line(t: float, gyr, acc, mag, euler_rad) -> str:
-    e = np.degrees(euler_rad)
+    """One line of the stream: time s, gyro rad/s, accelerometer m/s², magnetometer µT,
+    true Euler angles (given in rad, written in degrees)."""
+    degs = [math.degrees(float(a)) for a in euler_rad]
     vals = [*gyr, *acc, *mag]
-    return f"{t:.6f}," + ",".join(f"{v:.7g}" for v in vals) + "," + ",".join(f"{v:.5f}" for v in e)
+    return (
+        f"{float(t):.6f},"
+        + ",".join(_sensor_value(v) for v in vals)
+        + ","
+        + ",".join(f"{d:.5f}" for d in degs)
+    )
 
 
 def stream_arrays(
@@ -75,7 +94,7 @@ def export_stream(
 
 
 def live_lines(
-    pose: Callable[[float], tuple[np.ndarray, np.ndarray]],
+    pose: Callable[[float], tuple],
     rate_hz: float = MIN_RATE_HZ,
     seed: int = 0,
     config: Mpu9150Config | None = None,
@@ -85,10 +104,17 @@ def live_lines(
     max_samples: int | None = None,
 ) -> Iterator[str]:
     """Stream lines for a pose that changes live (keyboard/mouse virtual probe): at each
-    tick `pose(t)` gives (euler rad [φ, θ, ψ], position m in n); body rates and specific
-    force come from backward differences of successive poses (eq. 6 inverted), noise and
-    bias from the sensor model's densities at this rate (no DLPF: it is a live stream).
-    `config=None` gives ideal lines. Paced by `clock`/`sleep` (injectable for tests)."""
+    tick `pose(t)` gives (euler rad [φ, θ, ψ], position m in n) or (euler, position, Euler
+    rates rad/s held from t on). The body rates are those Euler rates (eq. 6 inverted), or
+    else come from the backward difference of successive poses; the specific force from
+    the second difference of the positions. Noise and bias from the sensor model's
+    densities at this rate (no DLPF: it is a live stream); `config=None` gives ideal lines.
+
+    Paced by `clock`/`sleep` (injectable for tests), t = the clock's time since the start:
+    a tick that comes late is stamped with the time it really has, and the ticks missed
+    meanwhile are skipped, not caught up in a burst. A live reader (huspd) holds the latest
+    line it has, so a burst would only tell it, too late, about rates it has already
+    integrated as something else."""
     rng = np.random.default_rng(seed)
     period = 1.0 / rate_hz
     if config is not None:
@@ -108,21 +134,28 @@ def live_lines(
         soft = np.asarray(config.mag_soft_iron, float)
         hard = np.asarray(config.mag_hard_iron, float)
     t0 = clock()
-    prev = None
+    prev = None  # (t, euler, position, previous position, previous step)
+    slot = 0  # the tick of the schedule t0 + slot * period
     k = 0
     while max_samples is None or k < max_samples:
-        target = t0 + k * period
         now = clock()
-        if target > now:
-            sleep(target - now)
-        t = k * period
-        eul, pos = (np.asarray(v, float) for v in pose(t))
+        if t0 + slot * period > now:
+            sleep(t0 + slot * period - now)
+            now = clock()
+        t = max(slot * period, now - t0)
+        slot = max(slot, int((now - t0) / period)) + 1
+        got = pose(t)
+        eul, pos = np.asarray(got[0], float), np.asarray(got[1], float)
         if prev is None:
-            prev = (eul, pos, pos)
-        d_eul = eul - prev[0]
-        d_eul[2] = (d_eul[2] + np.pi) % (2 * np.pi) - np.pi  # yaw wraps
-        gyr = body_rates(eul, d_eul / period)
-        acc_n = (pos - 2 * prev[1] + prev[2]) / period**2
+            prev = (t - period, eul, pos, pos, period)
+        h = max(t - prev[0], 1e-9)
+        if len(got) > 2:
+            gyr = body_rates(eul, np.asarray(got[2], float))
+        else:
+            d_eul = eul - prev[1]
+            d_eul[2] = (d_eul[2] + np.pi) % (2 * np.pi) - np.pi  # yaw wraps
+            gyr = body_rates(eul, d_eul / h)
+        acc_n = 2 * ((pos - prev[2]) / h - (prev[2] - prev[3]) / prev[4]) / (h + prev[4])
         e = dcm_nb(eul)
         acc = e @ (acc_n - site.gravity_ned)
         mag = e @ site.field_ned
@@ -130,6 +163,6 @@ def live_lines(
             gyr = gyr + gb + rng.normal(0, sg, 3)
             acc = acc + ab + rng.normal(0, sa, 3)
             mag = soft @ mag + hard + rng.normal(0, sm, 3)
-        prev = (eul, pos, prev[1])
+        prev = (t, eul, pos, prev[2], h)
         yield format_line(t, gyr, acc, mag, eul)
         k += 1
