@@ -230,3 +230,21 @@ def test_the_fused_heading_settles_after_a_turn_without_overshoot_or_creep():
         creep = fused[seg][(t[seg] > t_ask + 3) & (t[seg] < t_ask + 9)]
         assert np.ptp(creep) < 0.3  # and stays: no creep (it was 1-6 deg over 10-20 s)
         np.testing.assert_allclose(true[seg][-1], goal, atol=1e-6)
+
+
+def test_a_feeder_that_ends_shows_in_the_status():
+    # the live motion comes from a process of its own; if it dies the probe holds its last
+    # input: that is not a healthy probe either
+    async def go():
+        src = VirtualProbeSource(PoseSlot(), rate_hz=50.0)
+        task = asyncio.create_task(src.run())
+        try:
+            await wait_until(lambda: src.state == "connected" and src.feeder is not None)
+            src.feeder.kill()
+            await wait_until(lambda: src.state == "degraded", timeout=10)
+            assert "motion feeder ended" in src.detail
+        finally:
+            task.cancel()
+            await src.close()
+
+    asyncio.run(asyncio.wait_for(go(), 60))

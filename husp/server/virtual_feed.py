@@ -15,6 +15,7 @@ integral of the rates it sent, however late a line comes, and its rate never ste
 from __future__ import annotations
 
 import math
+import os
 import sys
 import threading
 import time
@@ -118,7 +119,11 @@ def parse_target(line: str) -> tuple[float, float, float] | None:
     return math.radians(r), math.radians(p), math.radians(y)
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    """argv: [READY_FD] — a descriptor closed once the first line is out (the server waits
+    for it before it takes the probe for connected)."""
+    argv = sys.argv[1:] if argv is None else argv
+    ready_fd = int(argv[0]) if argv else None
     target = [(0.0, 0.0, 0.0)]
     done = threading.Event()
 
@@ -137,6 +142,9 @@ def main() -> int:
                 return 0
             out.write(line + "\n")
             out.flush()
+            if ready_fd is not None:
+                os.close(ready_fd)
+                ready_fd = None
     except (BrokenPipeError, KeyboardInterrupt):
         return 0  # huspd went away, or we were stopped
     return 0

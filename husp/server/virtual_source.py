@@ -18,6 +18,7 @@ import contextlib
 import logging
 import math
 import os
+import select
 import subprocess
 import sys
 import time
@@ -36,6 +37,7 @@ log = logging.getLogger("husp.server.virtual")
 
 RESTART_S = 3.0  # the virtual probe's "re-plug" after it ended: long enough to see
 FEED_STOP_S = 2.0  # the feeder process ends by itself when its input closes; else killed
+FEED_READY_S = 10.0  # its first line is out within this (it imports numpy first)
 
 
 class VirtualProbeSource(SerialProbeSource):
@@ -89,15 +91,28 @@ class VirtualProbeSource(SerialProbeSource):
         return virtual_feed.motion_lines(lambda: self._euler, clock, sleep, max_samples)
 
     def _start_feeder(self, probe) -> subprocess.Popen:
-        """`python -m husp.server.virtual_feed`, its stdout huspd's stdin."""
-        f = subprocess.Popen(
-            [sys.executable, "-m", "husp.server.virtual_feed"],
-            stdin=subprocess.PIPE,
-            stdout=probe.process.stdin,
-        )
-        os.set_blocking(f.stdin.fileno(), False)
-        self.feeder = f
-        self._send_target()  # the page may have asked already
+        """`python -m husp.server.virtual_feed`, its stdout huspd's stdin; returns once it
+        has written its first line (or FEED_READY_S passed), so that the probe is not
+        taken for connected, and turned, before anything moves it."""
+        ready_r, ready_w = os.pipe()
+        try:
+            f = subprocess.Popen(
+                [sys.executable, "-m", "husp.server.virtual_feed", str(ready_w)],
+                stdin=subprocess.PIPE,
+                stdout=probe.process.stdin,
+                pass_fds=(ready_w,),
+            )
+        finally:
+            os.close(ready_w)
+        try:
+            os.set_blocking(f.stdin.fileno(), False)
+            self.feeder = f
+            self._send_target()  # the page may have asked already
+            select.select([ready_r], [], [], FEED_READY_S)  # EOF: its first line is out
+        finally:
+            os.close(ready_r)
+        if f.poll() is not None:
+            log.error("virtual probe: the motion feeder ended at start (exit %s)", f.returncode)
         return f
 
     def _stop_feeder(self) -> None:
@@ -119,13 +134,17 @@ class VirtualProbeSource(SerialProbeSource):
         # STREAM_ERROR: the daemon's motion stream refused lines since its previous STATUS
         # (once a second). The probe then holds its last good input: say so until a STATUS
         # comes without it, rather than look healthy.
+        f = self.feeder
+        why = ""
         if msg.status & wire.Status.STREAM_ERROR:
             self.stream_error_reports += 1
-            if self.state in ("connected", "degraded"):
-                self.state = "degraded"
-                # short: the page shows it in the status pill (huspd's log has line + why)
-                self.detail = "motion stream rejects lines: input held (see huspd's log)"
-        elif self.state == "degraded":
+            # short: the page shows it in the status pill (huspd's log has line + why)
+            why = "motion stream rejects lines: input held (see huspd's log)"
+        elif f is not None and f.poll() is not None:
+            why = f"motion feeder ended (exit {f.returncode}): input held"
+        if why and self.state in ("connected", "degraded"):
+            self.state, self.detail = "degraded", why
+        elif not why and self.state == "degraded":
             self.state, self.detail = "connected", ""
 
     def _start(self):

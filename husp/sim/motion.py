@@ -14,7 +14,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from husp.sim.earth import SALAMANCA, Site
 
@@ -254,6 +253,10 @@ class KeyframeMotion:
     (zero velocity at both ends). Position z (down) stays 0: the probe is on the pad."""
 
     def __init__(self, t_keys, euler_deg_keys, xy_mm_keys=None, name="keyframes"):
+        # here, not at the top: the virtual probe's feeder process imports this module
+        # for body_rates/dcm_nb only and must start fast (scipy takes a second or more)
+        from scipy.interpolate import CubicSpline
+
         self.name = name
         t_keys = np.asarray(t_keys, dtype=float)
         self.duration = float(t_keys[-1])

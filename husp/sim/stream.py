@@ -13,13 +13,15 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from husp.sim.earth import SALAMANCA, Site
 from husp.sim.motion import body_rates, dcm_nb, truth
-from husp.sim.mpu9150 import Mpu9150Config, Mpu9150Model
-from husp.sim.scenarios import scenario
+
+if TYPE_CHECKING:
+    from husp.sim.mpu9150 import Mpu9150Config
 
 HEADER = "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
 MIN_RATE_HZ = 200.0
@@ -58,6 +60,11 @@ def stream_arrays(
     config: Mpu9150Config | None = None,
 ):
     """(t, gyr, acc, mag, euler) of a named profile at rate_hz."""
+    # imported here: live_lines' users (the virtual probe's feeder process) start without
+    # scipy, which the sensor model and the scenarios pull in
+    from husp.sim.mpu9150 import Mpu9150Config, Mpu9150Model
+    from husp.sim.scenarios import scenario
+
     if rate_hz < MIN_RATE_HZ:
         raise ValueError(f"the motion stream needs >= {MIN_RATE_HZ:g} Hz, got {rate_hz:g}")
     sc = scenario(profile)
