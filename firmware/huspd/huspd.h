@@ -35,6 +35,7 @@ typedef struct Huspd {
     bool have_stream, stream_live, stream_ended;
     uint32_t bad_lines_logged; /* stream.bad_lines at the last warning (rate-limited) */
     double bad_line_log_s;
+    uint32_t stream_bad_reported; /* stream.bad_lines at the last STATUS (STREAM_ERROR) */
     HuspMpu9150Config dev_cfg;
     HuspMpu9150 dev;
     bool dev_ready;
