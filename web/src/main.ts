@@ -7,7 +7,7 @@ import { PadView } from "./views/pad";
 import { Body3DView, type AnatomyMesh } from "./views/body3d";
 import { hasAnchor, regionAnchor } from "./views/anchors";
 import { PadMouse } from "./input/padmouse";
-import { pathSteps, anatomicalWords, DEFAULT_WORDS, type PadWords } from "./aids/path";
+import { pathSteps, anatomicalWords, directionWords, wrapDeg, DEFAULT_WORDS, type PadWords } from "./aids/path";
 import { renderMarkdown, escapeHtml } from "./aids/text";
 
 interface CaseSummary {
@@ -17,6 +17,8 @@ interface CaseSummary {
   side: string;
   description: string;
   targets: number;
+  /** the loader's message for a case that cannot be used (then only id and title count) */
+  error?: string;
 }
 
 interface CaseInfo extends CaseSummary {
@@ -75,13 +77,17 @@ if (body3d && location.search.includes("region=")) {
   if (cam) body3d.lookFrom(cam.split(",").map(Number) as [number, number, number], a.position);
 }
 
+// a click (or drag) on the pad puts the probe there; a double click captures the mouse
+const PAD_HINT = "click: place the probe · double-click: capture the mouse";
+const PAD_HINT_LOCKED = "mouse captured: move it to slide the probe · Esc releases it";
+$("pad-hint").textContent = PAD_HINT;
 const padMouse = new PadMouse(
   $("pad-host"),
   { x_min: -40, x_max: 40, y_min: -40, y_max: 40 },
   (x, y) => queuePad(x, y),
   (locked) => {
     $("btn-lock").classList.toggle("on", locked);
-    $("pad-hint").textContent = locked ? "mouse captured: move to slide the probe · Esc releases" : "click Use mouse to slide the probe with the mouse";
+    $("pad-hint").textContent = locked ? PAD_HINT_LOCKED : PAD_HINT;
   },
 );
 ($("cpi") as HTMLInputElement).value = String(padMouse.cpi);
@@ -112,31 +118,75 @@ function flushInput(): void {
 requestAnimationFrame(flushInput);
 
 // --- the server's messages -----------------------------------------------------------
+const usable = (c: CaseSummary | undefined): boolean => !!c && !c.error;
+
 link.on("hello", (msg) => {
   state.cases = msg.cases;
   renderCaseList();
   const wanted = new URLSearchParams(location.hash.slice(1)).get("case") ?? localStorage.getItem("husp.case");
-  const pick = state.cases.find((c) => c.id === wanted) ?? state.cases[0];
-  if (state.info && state.cases.some((c) => c.id === state.info!.id)) {
+  const pick = [state.cases.find((c) => c.id === wanted)].find(usable) ?? state.cases.find(usable);
+  if (state.info && usable(state.cases.find((c) => c.id === state.info!.id))) {
     link.send({ type: "select_case", id: state.info.id }); // a reconnect: carry on
     sendOptions();
   } else if (pick) {
     void selectCase(pick.id);
   } else {
-    $("teach-text").innerHTML = `<p class="muted">No cases in the library. Build the bundled ones with <code>husp cases build</code>, or start with <code>husp demo</code>.</p>`;
+    noCase();
   }
 });
+
+// the library changed (a case added, changed or removed): the browser follows it live
+link.on("cases", (msg: { cases: CaseSummary[] }) => {
+  const before = state.cases;
+  state.cases = msg.cases;
+  const cur = state.info?.id;
+  if (cur) {
+    const now = state.cases.find((c) => c.id === cur);
+    if (!usable(now)) {
+      // the case in use went away (or can no longer be loaded): say so and offer the others
+      state.info = null;
+      link.send({ type: "select_case", id: null });
+      $("case-title").textContent = "Choose a case…";
+      $("case-region").textContent = "";
+      $("case-note").textContent = now ? `“${now.title}” can no longer be loaded: ${now.error}` : `The case “${cur}” was removed from the library.`;
+      $("teach-text").innerHTML = `<p class="muted">${escapeHtml($("case-note").textContent!)} Choose another case (<kbd>L</kbd>).</p>`;
+      renderCaseList();
+      if (!($("case-dialog") as HTMLDialogElement).open) ($("case-dialog") as HTMLDialogElement).showModal();
+      return;
+    }
+    const old = before.find((c) => c.id === cur);
+    if (JSON.stringify(old) !== JSON.stringify(now)) {
+      void selectCase(cur); // its manifest changed: reload its targets and text
+      return;
+    }
+  } else if (!($("case-dialog") as HTMLDialogElement).open) {
+    const pick = state.cases.find(usable);
+    if (pick) void selectCase(pick.id); // the library was empty (or all unusable): start
+  }
+  renderCaseList();
+});
+
+function noCase(): void {
+  const bad = state.cases.filter((c) => c.error).length;
+  $("teach-text").innerHTML = bad
+    ? `<p class="muted">No usable case in the library: ${bad} case${bad === 1 ? "" : "s"} could not be loaded (the case browser, <kbd>L</kbd>, says why).</p>`
+    : `<p class="muted">No cases in the library. Build the bundled ones with <code>husp cases build</code>, or start with <code>husp demo</code>.</p>`;
+}
 
 link.on("status", (msg: ServerStatus) => {
   state.status = msg;
   renderStatus();
 });
 link.on("open", () => renderStatus());
-link.on("close", () => renderStatus());
+link.on("close", () => {
+  state.status = null; // what the server said no longer holds; it says it again on reconnect
+  renderStatus();
+});
 link.on("error", (msg) => console.warn("husp server:", msg.message));
 
 link.on("frame", (frame: Frame) => {
   void us.draw(frame).then((drawn) => {
+    if (frame.meta.width !== fitted[0] || frame.meta.height !== fitted[1]) fitLayout();
     state.pose = frame.meta.pose;
     state.lastMeta = frame.meta;
     state.target = frame.meta.target ?? null;
@@ -176,6 +226,7 @@ async function selectCase(id: string): Promise<void> {
   }
   const info = (await res.json()) as CaseInfo;
   state.info = info;
+  $("case-note").textContent = "";
   localStorage.setItem("husp.case", id);
   history.replaceState(null, "", `#case=${encodeURIComponent(id)}`);
   $("case-title").textContent = info.title;
@@ -227,8 +278,17 @@ function renderCaseList(): void {
   list.innerHTML = "";
   for (const c of state.cases) {
     const b = document.createElement("button");
-    b.className = c.id === state.info?.id ? "case-card current" : "case-card";
     b.dataset.caseId = c.id;
+    if (c.error) {
+      // a case the loader refused: shown with its message, greyed, not selectable
+      b.className = "case-card unusable";
+      b.disabled = true;
+      b.title = `This case cannot be loaded: ${c.error}`;
+      b.innerHTML = `<span class="t">${escapeHtml(c.title)}</span><span class="r">cannot be loaded</span><span class="e" data-testid="case-error">${escapeHtml(c.error)}</span>`;
+      list.append(b);
+      continue;
+    }
+    b.className = c.id === state.info?.id ? "case-card current" : "case-card";
     b.innerHTML = `<span class="t">${escapeHtml(c.title)}</span><span class="r">${escapeHtml(c.body_region)}${c.side !== "none" ? " · " + escapeHtml(c.side) : ""} · ${c.targets} target${c.targets === 1 ? "" : "s"}</span><span class="d">${escapeHtml(c.description)}</span>`;
     b.onclick = () => void selectCase(c.id);
     list.append(b);
@@ -262,25 +322,30 @@ function renderStatus(): void {
   const s = state.status?.source;
   let cls = "ok";
   let text = "";
+  // the image and the badge go grey, with a word on the image, while no live pose can come
+  let offline = "";
   if (!link.connected) {
     cls = "bad";
-    text = "server not reachable — reconnecting";
-    banner.textContent = "The HUSP server is not reachable. Reconnecting…";
+    text = "server gone — reconnecting";
+    offline = "Server gone — last image held";
+    banner.textContent = "The HUSP server has stopped or cannot be reached. Reconnecting by itself when it is back (start it again with husp serve or husp demo).";
     banner.classList.remove("hidden");
   } else if (s) {
     const disconnected = s.state === "disconnected" || s.state === "searching" || s.state === "failed";
+    const virtual = s.kind === "virtual";
     cls = disconnected ? "bad" : s.state === "manual" ? "info" : "ok";
     const rate = s.kind === "none" ? "" : ` · ${s.rate_hz.toFixed(0)} Hz`;
     const errs = s.drops || s.crc_errors ? ` · ${s.drops} dropped · ${s.crc_errors} CRC` : "";
-    text = disconnected ? `probe disconnected` : `${s.label}${rate}${errs}`;
+    text = disconnected ? (virtual ? "virtual probe restarting" : "probe disconnected") : `${s.label}${rate}${errs}`;
     banner.classList.toggle("hidden", !disconnected);
-    const offline = disconnected ? "Probe disconnected — last image held" : "";
-    if (offline !== us.offline) {
-      us.offline = offline;
-      us.redrawOverlay();
-      $("target-badge").classList.toggle("stale", disconnected);
+    if (disconnected) {
+      offline = virtual ? "Virtual probe restarting — last image held" : "Probe disconnected — last image held";
+      // a virtual probe is a program, not a cable: the server restarts it (its exit code
+      // and the daemon's words stay in the status pill's tooltip)
+      if (virtual && s.state === "failed") banner.textContent = `The virtual probe cannot start${s.detail ? ": " + s.detail : ""}. The server tries again every few seconds.`;
+      else if (virtual) banner.textContent = "The virtual probe stopped. The server starts a new one: the image resumes by itself in a few seconds.";
+      else banner.textContent = `Probe disconnected${s.detail ? " — " + s.detail : ""}. Plug it back in: the image resumes by itself.`;
     }
-    if (disconnected) banner.textContent = `Probe disconnected${s.detail ? " — " + s.detail : ""}. Plug it back in: the image resumes by itself.`;
     const sel = $("source-select") as HTMLSelectElement;
     if (![...sel.options].some((o) => o.value === s.kind)) sel.add(new Option(s.label, s.kind));
     if (document.activeElement !== sel) {
@@ -288,12 +353,22 @@ function renderStatus(): void {
       sel.value = [...sel.options].some((o) => o.value === want) ? want : s.kind === "serial" ? "auto" : s.kind;
     }
     $("btn-record").classList.toggle("rec", !!state.status?.recording);
-    $("keys-hint").classList.toggle("hidden", !s.manual_orientation);
-    // the probe's own sensor turns with it (real or virtual probe); a desk mouse does not
-    padMouse.rotateWithYaw = s.kind !== "none";
+    $("keys-orient").classList.toggle("hidden", !s.manual_orientation);
+    // only a real probe carries the mouse sensor, which turns with it; with the virtual
+    // probe, no hardware or a replay the mouse is on the desk and its forward stays forward
+    padMouse.rotateWithYaw = s.kind === "serial";
+  } else {
+    banner.classList.add("hidden");
+    text = "connecting…";
+  }
+  if (offline !== us.offline) {
+    us.offline = offline;
+    us.redrawOverlay();
+    $("target-badge").classList.toggle("stale", !!offline);
+    $("us-host").classList.toggle("stale", !!offline);
   }
   pill.className = `status-pill ${cls}`;
-  pill.dataset.state = s?.state ?? "offline";
+  pill.dataset.state = !link.connected ? "server-gone" : s?.state ?? "offline";
   pill.querySelector(".text")!.textContent = text;
   pill.title = s ? `${s.label}: ${s.state}${s.detail ? " — " + s.detail : ""}\nframes ${s.frames}, dropped ${s.drops}, CRC errors ${s.crc_errors}` : "";
 }
@@ -314,7 +389,9 @@ function renderTarget(): void {
   badge.dataset.state = t.state;
   badge.textContent = `${word} · ${t.distance_mm.toFixed(0)} mm · ${t.angle_deg.toFixed(0)}°`;
   if (state.showPath) {
-    const list = pathSteps(t, state.words);
+    // the heading the probe will have at the target: where its front, hence a tilt, points
+    const yaw = wrapDeg((state.pose?.yaw_deg ?? 0) + t.delta.yaw_deg);
+    const list = pathSteps(t, state.words, yaw);
     steps.innerHTML = list.map((s) => `<li class="${s.kind}">${escapeHtml(s.text)}</li>`).join("");
   } else {
     steps.innerHTML = "";
@@ -347,6 +424,43 @@ function renderPad(): void {
   pad.draw();
 }
 
+// --- layout: the image first ----------------------------------------------------------
+// The image panel's column is made as wide as the image is at the full height the panel
+// allows (plus the depth scale), so the image fills its black area without margins; the
+// side column takes the rest, down to its minimum. If the image would then be narrower than
+// the column (a wide image on a narrow screen), its area is cut to the image's height.
+const SIDE_MIN_PX = 300;
+const US_MIN_PX = 380;
+const SCALE_PX = 44; // the depth scale right of the image (.us-host's padding, --scale-px)
+let fitted: [number, number] = [0, 0];
+function fitLayout(): void {
+  const layout = document.querySelector(".layout") as HTMLElement;
+  const host = $("us-host");
+  const panel = host.parentElement!;
+  const side = $("side");
+  host.style.maxHeight = "";
+  const f = us.last?.meta;
+  if (innerWidth <= 900 || !f) {
+    layout.style.removeProperty("--us-col");
+  } else {
+    fitted = [f.width, f.height];
+    const aspect = f.width / f.height;
+    const inner = layout.clientWidth - 20 - 10; // the layout's padding and gap
+    for (let i = 0; i < 3; i++) {
+      const chrome = panel.offsetWidth - host.clientWidth; // the panel's padding and border
+      const want = host.clientHeight * aspect + SCALE_PX + chrome;
+      const col = Math.round(Math.max(US_MIN_PX, Math.min(inner - SIDE_MIN_PX, want)));
+      if (Math.abs(col - panel.offsetWidth) < 2) break;
+      layout.style.setProperty("--us-col", `${col}px`);
+    }
+    const imgH = (host.clientWidth - SCALE_PX) / aspect;
+    if (imgH < host.clientHeight - 1) host.style.maxHeight = `${Math.floor(imgH)}px`;
+  }
+  side.classList.toggle("wide", side.clientWidth >= 720);
+}
+new ResizeObserver(() => fitLayout()).observe(document.querySelector(".layout")!);
+(window as any).huspFit = fitLayout;
+
 // --- controls ------------------------------------------------------------------------
 function toggle(id: string, on: boolean): void {
   $(id).classList.toggle("on", on);
@@ -357,7 +471,7 @@ function openCases(): void {
   ($("case-dialog") as HTMLDialogElement).showModal();
 }
 $("btn-cases").onclick = openCases;
-$("btn-help").onclick = () => ($("help-dialog") as HTMLDialogElement).showModal();
+$("btn-help").onclick = () => openHelp();
 $("gain").oninput = (e) => {
   const v = Number((e.target as HTMLInputElement).value);
   us.setGain(v);
@@ -422,8 +536,10 @@ document.querySelectorAll<HTMLButtonElement>("#tabs button").forEach((b) => {
   };
 });
 
-// No-hardware mode: keys and drag set the orientation; in every mode drag on the pad slides.
+// No-hardware mode: keys and drag set the orientation; in every mode drag on the pad slides,
+// and so do the arrow keys (a keyboard-only trainee can reach every target).
 const KEY_STEP_DEG = 2;
+const KEY_STEP_MM = 2;
 function nudge(droll: number, dpitch: number, dyaw: number): void {
   const m = state.manual;
   m.roll = Math.max(-60, Math.min(60, m.roll + droll));
@@ -431,13 +547,30 @@ function nudge(droll: number, dpitch: number, dyaw: number): void {
   m.yaw = ((((m.yaw + dyaw + 180) % 360) + 360) % 360) - 180;
   queueOrient();
 }
-window.addEventListener("keydown", (e) => {
-  // shortcuts work everywhere but in fields that take text (the sliders do not)
-  const t = e.target;
-  if ((t instanceof HTMLInputElement && t.type !== "range") || t instanceof HTMLSelectElement || e.ctrlKey || e.metaKey) return;
-  const k = e.key.toLowerCase();
+/** Slides the probe in the pad's frame (x forward = up the pad view, y right). */
+function slide(dx: number, dy: number): void {
+  padMouse.set(padMouse.x + dx, padMouse.y + dy);
+}
+const helpDialog = () => $("help-dialog") as HTMLDialogElement;
+/** The help's words for the arrows and the tilt keys, in this case's directions. */
+function renderHelp(): void {
+  const w = state.words;
+  $("help-slide").textContent = `here ${w.plus_x}, ${w.minus_x}, ${w.minus_y}, ${w.plus_y}`;
+  const yaw = state.pose?.yaw_deg ?? 0;
+  $("help-tilt").textContent = `as the probe points now: W ${directionWords(yaw, w)}, S ${directionWords(yaw + 180, w)}`;
+}
+function openHelp(): void {
+  renderHelp();
+  if (!helpDialog().open) helpDialog().showModal();
+}
+function shortcut(e: KeyboardEvent): (() => void) | undefined {
   const step = e.shiftKey ? KEY_STEP_DEG * 3 : KEY_STEP_DEG;
+  const mm = e.shiftKey ? KEY_STEP_MM * 3 : KEY_STEP_MM;
   const acts: Record<string, () => void> = {
+    arrowup: () => slide(mm, 0),
+    arrowdown: () => slide(-mm, 0),
+    arrowright: () => slide(0, mm),
+    arrowleft: () => slide(0, -mm),
     a: () => nudge(-step, 0, 0),
     d: () => nudge(step, 0, 0),
     w: () => nudge(0, step, 0),
@@ -454,14 +587,29 @@ window.addEventListener("keydown", (e) => {
     b: () => setBox(!us.showBox),
     p: () => setPath(!state.showPath),
     l: openCases,
-    "?": () => ($("help-dialog") as HTMLDialogElement).showModal(),
+    "?": openHelp,
   };
-  const act = acts[k];
-  if (act) {
-    act();
-    e.preventDefault();
-  }
+  return acts[e.key.toLowerCase()];
+}
+window.addEventListener("keydown", (e) => {
+  // Shortcuts work everywhere but in fields that take text (the CPI number). On a focused
+  // <select> they are taken before the select sees them and letters do not type ahead, so
+  // no key selects an option by itself (R → "replay…", N → "no hardware") and an arrow
+  // never changes the choice: a select is changed through its opened list (Space, Enter or
+  // Alt+↓, or the mouse).
+  const t = e.target;
+  if ((t instanceof HTMLInputElement && t.type !== "range") || t instanceof HTMLTextAreaElement || e.ctrlKey || e.metaKey || e.altKey) return;
+  const act = shortcut(e);
+  // no type-ahead on a focused menu at all: a letter must not pick "no hardware" either
+  if (t instanceof HTMLSelectElement && (act || e.key.length === 1)) e.preventDefault();
+  if (!act) return;
+  if (t instanceof HTMLInputElement && e.key.startsWith("Arrow")) return; // a focused slider keeps its arrows
+  e.preventDefault();
+  act();
 });
+// After a choice the focus goes back to the page, so the next key is a shortcut again.
+for (const id of ["target-select", "source-select"]) $(id).addEventListener("change", () => $(id).blur());
+for (const id of ["gain", "range"]) $(id).addEventListener("pointerup", () => $(id).blur());
 
 let drag: { x: number; y: number; mode: "slide" | "tilt" | "turn" } | null = null;
 const padEl = $("pad-host");

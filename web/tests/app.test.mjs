@@ -4,19 +4,9 @@
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { spawn, spawnSync } from "node:child_process";
-import { createServer } from "node:net";
-import { existsSync, mkdirSync, readdirSync } from "node:fs";
-import { dirname, join, resolve } from "node:path";
-import { fileURLToPath } from "node:url";
+import { join } from "node:path";
 import { launch } from "./browser.mjs";
-
-const WEB = resolve(dirname(fileURLToPath(import.meta.url)), "..");
-const REPO = resolve(WEB, "..");
-const HUSP = join(REPO, ".venv", "bin", "husp");
-const CASES = process.env.HUSP_TEST_CASES ?? join(REPO, "cache", "cases");
-const SHOTS = join(WEB, "test-artifacts");
-mkdirSync(SHOTS, { recursive: true });
+import { SHOTS, until, ensureCases, startServer } from "./helpers.mjs";
 
 let server;
 let base;
@@ -24,31 +14,7 @@ let browser;
 let page;
 const logs = [];
 
-function freePort() {
-  return new Promise((ok) => {
-    const s = createServer();
-    s.listen(0, "127.0.0.1", () => {
-      const p = s.address().port;
-      s.close(() => ok(p));
-    });
-  });
-}
-
-async function status() {
-  const r = await fetch(`${base}/api/status`);
-  return (await r.json()).source;
-}
-
-async function until(what, fn, timeoutMs = 20000) {
-  const t0 = Date.now();
-  let last;
-  while (Date.now() - t0 < timeoutMs) {
-    last = await fn();
-    if (last) return last;
-    await new Promise((r) => setTimeout(r, 100));
-  }
-  throw new Error(`timed out waiting for ${what} (last: ${JSON.stringify(last)})`);
-}
+const status = () => server.status();
 
 const shot = (name) => page.screenshot({ path: join(SHOTS, name) });
 
@@ -83,25 +49,8 @@ async function turnTo(roll, pitch, yaw) {
 }
 
 before(async () => {
-  if (!existsSync(HUSP)) throw new Error(`${HUSP} missing: run make setup`);
-  if (!existsSync(CASES) || !readdirSync(CASES).some((d) => existsSync(join(CASES, d, "case.json")))) {
-    const r = spawnSync(HUSP, ["cases", "build", "--out", CASES], { stdio: "inherit" });
-    assert.equal(r.status, 0, "husp cases build failed");
-  }
-  const port = await freePort();
-  base = `http://127.0.0.1:${port}`;
-  server = spawn(HUSP, ["serve", "--probe", "virtual", "--port", String(port), "--cases", CASES], {
-    stdio: ["ignore", "pipe", "pipe"],
-  });
-  server.stdout.on("data", (d) => logs.push(String(d)));
-  server.stderr.on("data", (d) => logs.push(String(d)));
-  await until("the server and the virtual probe", async () => {
-    try {
-      return (await status()).state === "connected";
-    } catch {
-      return false;
-    }
-  }, 30000);
+  server = await startServer({ probe: "virtual", cases: ensureCases(), logs });
+  base = server.base;
   browser = await launch({ width: 1440, height: 900 });
   page = browser.page;
   page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
@@ -109,10 +58,7 @@ before(async () => {
 
 after(async () => {
   if (browser) await browser.close();
-  if (server) {
-    server.kill("SIGTERM");
-    await new Promise((r) => server.once("exit", r));
-  }
+  if (server) await server.stop();
   if (process.exitCode) console.log(logs.join(""));
 });
 
@@ -188,27 +134,29 @@ test("the box turns green at the target pose and red away from it", async () => 
   await until("green again", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "green", 30000);
 });
 
-test("optical mouse: counts -> mm by the CPI, each step turned by the probe's yaw, kept on the pad", async () => {
+test("desk mouse: with the virtual probe, counts -> mm by the CPI, not turned by the probe's yaw, kept on the pad", async () => {
   const info = await page.evaluate(() => window.husp.info);
   const t = info.targets[0];
-  await turnTo(0, 0, 90); // the probe turned a quarter: its sensor's forward is the pad's right
+  await turnTo(0, 0, 90); // the probe turned a quarter; the mouse on the desk did not turn
   await until("the probe at 90°", async () => Math.abs((await meta()).pose.yaw_deg - 90) < 3, 30000);
-  const r = await page.evaluate(() => {
+  const [r, start] = await page.evaluate(() => {
     const m = window.huspMouse;
-    m.set(0, 0);
+    const b = m.bounds;
+    m.set(b.x_min + 1, (b.y_min + b.y_max) / 2);
+    const start = [m.x, m.y];
     m.setCpi(800);
-    m.move(0, -800); // one inch pushed "forward" along the probe
-    return [m.x, m.y];
+    m.move(0, -400); // half an inch pushed forward on the desk
+    return [[m.x, m.y], start];
   });
-  // pad frame: x forward, y right; yaw 90° turns the probe's forward onto +y
-  assert.ok(Math.abs(r[0]) < 1.5 && Math.abs(r[1] - 25.4) < 1.5, `moved to ${r}`);
-  await until("the pose to follow the mouse", async () => Math.abs((await meta()).pose.y_mm - r[1]) < 0.5);
+  // pad frame: x forward, y right; a desk mouse pushed forward moves the probe forward
+  assert.ok(Math.abs(r[0] - start[0] - 12.7) < 1e-6 && Math.abs(r[1] - start[1]) < 1e-6, `moved from ${start} to ${r}`);
+  await until("the pose to follow the mouse", async () => Math.abs((await meta()).pose.x_mm - r[0]) < 0.5);
   const edge = await page.evaluate(() => {
     const m = window.huspMouse;
-    m.move(100000, 0); // far past the pad's edge
+    m.move(100000, 0); // far past the pad's right edge
     return [m.x, m.y, m.bounds];
   });
-  assert.ok(edge[0] <= edge[2].x_min + 1e-6 || edge[0] >= edge[2].x_max - 1e-6, `not clamped: ${edge}`);
+  assert.ok(edge[1] >= edge[2].y_max - 1e-6, `not clamped: ${JSON.stringify(edge)}`);
   await turnTo(t.pose.roll_deg ?? 0, t.pose.pitch_deg ?? 0, t.pose.yaw_deg ?? 0);
   await until("the probe back", async () => Math.abs((await meta()).pose.yaw_deg - (t.pose.yaw_deg ?? 0)) < 8, 30000);
 });
@@ -230,8 +178,12 @@ test("unplugging and re-plugging the probe shows and clears the disconnected sta
   assert.ok(s.pid, "no virtual probe process");
   process.kill(s.pid, "SIGKILL"); // the probe's cable pulled
   await page.waitForSelector("[data-testid=banner]:not(.hidden)", { timeout: 10000 });
-  assert.match(await page.textContent("[data-testid=banner]"), /Probe disconnected/);
-  assert.match(await page.textContent("[data-testid=source-status]"), /disconnected/);
+  // a virtual probe is restarted by the server: no cable to plug back in, no exit code
+  const bar = await page.textContent("[data-testid=banner]");
+  assert.match(bar, /virtual probe stopped/i);
+  assert.doesNotMatch(bar, /plug it back|exit \d/i);
+  assert.match(await page.textContent("[data-testid=source-status]"), /virtual probe restarting/);
+  assert.ok(await page.evaluate(() => document.querySelector("#target-badge").classList.contains("stale")), "the badge is not greyed");
   await shot("06-probe-unplugged.png");
   // the virtual probe comes back (a new daemon on a new pty); the page clears the state
   await page.waitForSelector("[data-testid=banner].hidden", { state: "attached", timeout: 15000 });

@@ -29,7 +29,24 @@ export function wrapDeg(a: number): number {
   return ((((a + 180) % 360) + 360) % 360) - 180;
 }
 
-export function pathSteps(t: TargetState, words: PadWords = DEFAULT_WORDS): Step[] {
+/** The words for a direction on the pad, given as an angle from the pad's +x (forward)
+ *  toward +y (right), clockwise seen from above: one axis word, or two when the direction
+ *  lies between the axes (more than 22.5° off each). */
+export function directionWords(angleDeg: number, words: PadWords = DEFAULT_WORDS): string {
+  const a = (angleDeg * Math.PI) / 180;
+  const fx = Math.cos(a);
+  const fy = Math.sin(a);
+  const parts: string[] = [];
+  const off = Math.sin(Math.PI / 8);
+  if (Math.abs(fx) > off) parts.push(fx > 0 ? words.plus_x : words.minus_x);
+  if (Math.abs(fy) > off) parts.push(fy > 0 ? words.plus_y : words.minus_y);
+  return parts.join(" and ");
+}
+
+/** The steps still to do. `yawDeg` is the probe's heading on the pad at the target (the
+ *  pose's yaw plus the yaw still to turn): it says where the probe's front points, so the
+ *  tilt is named in the pad's (anatomical) directions rather than the probe's. */
+export function pathSteps(t: TargetState, words: PadWords = DEFAULT_WORDS, yawDeg = 0): Step[] {
   const steps: Step[] = [];
   const d = t.delta;
   const tolMm = t.tolerance.position_mm;
@@ -51,9 +68,10 @@ export function pathSteps(t: TargetState, words: PadWords = DEFAULT_WORDS): Step
     steps.push({ kind: "rock", text: `Rock ${Math.abs(d.roll_deg).toFixed(0)}° heel–toe: press the ${d.roll_deg > 0 ? "end away from the marker" : "marker end"} in` });
   }
   // pitch turns about y_b (the array): the beam fans out of the image plane; +pitch aims
-  // the beam toward the probe's front (x_b).
+  // the beam toward the probe's front x_b, which points along yaw on the pad.
   if (Math.abs(d.pitch_deg) > tolDeg) {
-    steps.push({ kind: "tilt", text: `Tilt ${Math.abs(d.pitch_deg).toFixed(0)}°: fan the beam ${d.pitch_deg > 0 ? "toward the probe's front" : "toward the probe's back"}` });
+    const toward = directionWords(d.pitch_deg > 0 ? yawDeg : yawDeg + 180, words);
+    steps.push({ kind: "tilt", text: `Tilt ${Math.abs(d.pitch_deg).toFixed(0)}°: fan the beam ${toward}` });
   }
   if (!steps.length) steps.push({ kind: "done", text: "On target: hold the probe still and read the image." });
   return steps;

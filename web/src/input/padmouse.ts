@@ -1,6 +1,8 @@
-// Position from the probe's optical mouse: relative counts through the Pointer Lock API,
-// counts -> mm with a calibratable CPI, each delta rotated by the probe's yaw (the sensor is
-// fixed in the probe, so it turns with it), clamped to the pad, re-centred on request.
+// Position from the mouse: relative counts through the Pointer Lock API, counts -> mm with a
+// calibratable CPI, clamped to the pad, re-centred on request. With a real probe the mouse is
+// the optical sensor in the probe's face, which turns with the probe: each delta is rotated
+// by the probe's yaw. In every other mode (virtual probe, no hardware, replay) it is a mouse
+// on the desk, whose forward stays the pad's forward whatever the probe's heading.
 
 export interface PadBounds {
   x_min: number;
@@ -31,8 +33,8 @@ export class PadMouse {
   y = 0;
   cpi = 800;
   locked = false;
-  /** whether the mouse delta turns with the probe (true for the probe's sensor) */
-  rotateWithYaw = true;
+  /** whether the mouse delta turns with the probe: only for the sensor inside a real probe */
+  rotateWithYaw = false;
   private yaw = 0;
 
   constructor(

@@ -58,6 +58,12 @@ export class PadView {
     };
   }
 
+  /** The edge labels' colour: the page's muted text colour (--muted), opaque, so small text
+   *  keeps WCAG AA contrast (4.5:1) on the panel. */
+  labelColour(): string {
+    return getComputedStyle(this.host).getPropertyValue("--muted").trim() || "#8a97a8";
+  }
+
   /** A point on the canvas (client px) as pad coordinates (x_mm, y_mm). */
   toPad(clientX: number, clientY: number): [number, number] | null {
     if (!this.scene) return null;
@@ -109,8 +115,8 @@ export class PadView {
     c.stroke();
     c.strokeStyle = "rgba(255,255,255,0.3)";
     c.strokeRect(left, top, pw, ph);
-    c.fillStyle = "rgba(200,210,225,0.55)";
-    c.font = "11px system-ui, sans-serif";
+    c.fillStyle = this.labelColour();
+    c.font = "12px system-ui, sans-serif";
     c.textAlign = "center";
     // the pad's edges named as the path names them (anatomical where the case allows)
     const bare = (w: string) => w.replace(/^(to the |toward the )/, "").replace(/ side$/, "").replace(/ally$/, "al");
