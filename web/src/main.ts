@@ -145,6 +145,8 @@ link.on("cases", (msg: { cases: CaseSummary[] }) => {
     if (!usable(now)) {
       // the case in use went away (or can no longer be loaded): say so and offer the others
       state.info = null;
+      state.target = null;
+      renderTarget();
       link.send({ type: "select_case", id: null });
       $("case-title").textContent = "Choose a case…";
       $("case-region").textContent = "";
@@ -154,17 +156,24 @@ link.on("cases", (msg: { cases: CaseSummary[] }) => {
       if (!($("case-dialog") as HTMLDialogElement).open) ($("case-dialog") as HTMLDialogElement).showModal();
       return;
     }
-    const old = before.find((c) => c.id === cur);
-    if (JSON.stringify(old) !== JSON.stringify(now)) {
-      void selectCase(cur); // its manifest changed: reload its targets and text
-      return;
-    }
+    void refreshCase(cur, JSON.stringify(before.find((c) => c.id === cur)) !== JSON.stringify(now));
   } else if (!($("case-dialog") as HTMLDialogElement).open) {
     const pick = state.cases.find(usable);
     if (pick) void selectCase(pick.id); // the library was empty (or all unusable): start
   }
   renderCaseList();
 });
+
+/** The case in use may have changed on disk (any of its files): re-read it, and take it up
+ *  again (targets, texts, anatomy) if the page's copy is no longer what the server has. */
+async function refreshCase(id: string, changed: boolean): Promise<void> {
+  if (!changed) {
+    const res = await fetch(`api/cases/${encodeURIComponent(id)}`);
+    if (!res.ok || state.info?.id !== id) return;
+    changed = JSON.stringify(await res.json()) !== JSON.stringify(state.info);
+  }
+  if (changed && state.info?.id === id) await selectCase(id);
+}
 
 function noCase(): void {
   const bad = state.cases.filter((c) => c.error).length;
