@@ -342,10 +342,10 @@ function renderStatus(): void {
   } else if (s) {
     const disconnected = s.state === "disconnected" || s.state === "searching" || s.state === "failed";
     const virtual = s.kind === "virtual";
-    cls = disconnected ? "bad" : s.state === "manual" ? "info" : "ok";
+    cls = disconnected ? "bad" : s.state === "manual" ? "info" : s.state === "degraded" ? "warn" : "ok";
     const rate = s.kind === "none" ? "" : ` · ${s.rate_hz.toFixed(0)} Hz`;
     const errs = s.drops || s.crc_errors ? ` · ${s.drops} dropped · ${s.crc_errors} CRC` : "";
-    text = disconnected ? (virtual ? "virtual probe restarting" : "probe disconnected") : `${s.label}${rate}${errs}`;
+    text = disconnected ? (virtual ? "virtual probe restarting" : "probe disconnected") : `${s.label}${rate}${errs}${s.state === "degraded" ? ` · ${s.detail}` : ""}`;
     banner.classList.toggle("hidden", !disconnected);
     if (disconnected) {
       offline = virtual ? "Virtual probe restarting — last image held" : "Probe disconnected — last image held";
