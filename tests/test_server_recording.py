@@ -159,6 +159,27 @@ def test_two_recordings_in_the_same_second_keep_both(tmp_path):
     run(go())
 
 
+def test_a_recordings_folder_that_is_a_file_is_a_clear_error_not_a_hang(tmp_path):
+    """mkdir(exist_ok=True) raises FileExistsError for a file of that name, which the
+    name-clash loop took for a taken file name: Rec spun the event loop for ever."""
+    folder = tmp_path / "recordings"
+    folder.write_text("not a folder\n")
+    result: list = []
+
+    def attempt() -> None:
+        try:
+            sources.new_recorder(folder)
+        except OSError as e:
+            result.append(e)
+
+    worker = threading.Thread(target=attempt, daemon=True)
+    worker.start()
+    worker.join(5.0)
+    assert not worker.is_alive(), "new_recorder loops on a folder that is a file"
+    assert isinstance(result[0], NotADirectoryError), result
+    assert folder.read_text() == "not a folder\n"
+
+
 class FullDisk:
     """os.write to files as a disk that fills after `room` more bytes: the write that
     reaches the limit writes what fits, the next raises ENOSPC."""

@@ -13,6 +13,7 @@ arrived, and reports its state for the page's status bar.
 import asyncio
 import collections
 import contextlib
+import errno
 import itertools
 import json
 import logging
@@ -239,14 +240,21 @@ class Recorder:
 def new_recorder(folder: Path, on_error=None) -> Recorder:
     """A Recorder on a new file session-YYYYMMDD-HHMMSS.jsonl in `folder`; a second one in
     the same second gets -2, -3, ...: a recording is never overwritten."""
+    folder = Path(folder)
+    # made here, once: inside the loop below a FileExistsError from mkdir (the folder's
+    # name taken by a file) would look like a taken file name and never end
+    if folder.exists() and not folder.is_dir():
+        why = "the recordings folder is not a folder"
+        raise NotADirectoryError(errno.ENOTDIR, why, str(folder))
+    folder.mkdir(parents=True, exist_ok=True)
     stem = time.strftime("session-%Y%m%d-%H%M%S")
-    for i in itertools.count(1):
+    for i in range(1, 1000):
         name = f"{stem}.jsonl" if i == 1 else f"{stem}-{i}.jsonl"
         try:
-            return Recorder(Path(folder) / name, on_error)
+            return Recorder(folder / name, on_error)
         except FileExistsError:
             continue
-    raise AssertionError("unreachable")
+    raise FileExistsError(errno.EEXIST, "999 recordings this second already", str(folder))
 
 
 def _number(row: dict, key: str) -> float:

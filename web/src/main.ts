@@ -362,6 +362,12 @@ function renderStatus(): void {
       sel.value = [...sel.options].some((o) => o.value === want) ? want : s.kind === "serial" ? "auto" : s.kind;
     }
     $("btn-record").classList.toggle("rec", !!state.status?.recording);
+    // a recording that failed (disk full, no folder) says so beside the button until the next one
+    const recError = state.status?.recording_error ?? "";
+    const recNote = $("rec-note");
+    recNote.textContent = recError ? `⚠ ${recError}` : "";
+    recNote.title = recError;
+    recNote.classList.toggle("hidden", !recError);
     $("keys-orient").classList.toggle("hidden", !s.manual_orientation);
     // only a real probe carries the mouse sensor, which turns with it; with the virtual
     // probe, no hardware or a replay the mouse is on the desk and its forward stays forward

@@ -76,6 +76,8 @@ export interface ServerStatus {
   type: "status";
   source: SourceStatus;
   recording: string | null;
+  /** why the last recording stopped or could not start (disk full, no folder), else null */
+  recording_error: string | null;
   clients: number;
 }
 
