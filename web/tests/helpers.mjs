@@ -4,7 +4,7 @@
 import assert from "node:assert/strict";
 import { spawn, spawnSync } from "node:child_process";
 import { createServer } from "node:net";
-import { existsSync, mkdirSync, readdirSync } from "node:fs";
+import { existsSync, mkdirSync } from "node:fs";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -36,13 +36,16 @@ export async function until(what, fn, timeoutMs = 20000) {
   throw new Error(`timed out waiting for ${what} (last: ${JSON.stringify(last)})`);
 }
 
-/** The bundled cases, built on first use. */
+/** The bundled cases, built (or rebuilt, when the generator changed) once per test file:
+ *  a cache hit costs a hash and one read per case. */
+let casesChecked = false;
 export function ensureCases() {
   if (!existsSync(HUSP)) throw new Error(`${HUSP} missing: run make setup`);
-  if (!existsSync(CASES) || !readdirSync(CASES).some((d) => existsSync(join(CASES, d, "case.json")))) {
+  if (!casesChecked && !process.env.HUSP_TEST_CASES) {
     const r = spawnSync(HUSP, ["cases", "build", "--out", CASES], { stdio: "inherit" });
     assert.equal(r.status, 0, "husp cases build failed");
   }
+  casesChecked = true;
   return CASES;
 }
 
