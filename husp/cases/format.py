@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import os
 import re
 import shutil
-import tarfile
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -21,11 +21,22 @@ from pathlib import Path
 import numpy as np
 
 from husp.cases.errors import CaseError
+from husp.cases.files import (
+    ARCHIVE_ERRORS,
+    MAX_FILE_BYTES,
+    MAX_JSON_BYTES,
+    MAX_NPZ_MEMBERS,
+    MAX_TEXT_BYTES,
+    CaseFiles,
+    check_relpath,
+    open_case_files,
+)
 from husp.cases.geometry import ProbePose
-from husp.cases.volume import Volume, read_nrrd_volume, write_nrrd_volume
+from husp.cases.volume import Volume, read_nrrd_member, write_nrrd_volume
 
 FORMAT_VERSION = 1
 MANIFEST = "case.json"
+MAX_LABEL = 2**31 - 1
 STRUCTURE_KINDS = (
     "skin",
     "fat",
@@ -210,6 +221,13 @@ def _label_values(case: Case) -> set[int]:
 # ---------------------------------------------------------------------------- loading
 
 
+def _finite(v: int | float) -> bool:
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
 class _Fields:
     """Typed access to a JSON object that raises CaseError naming the field path."""
 
@@ -238,13 +256,15 @@ class _Fields:
         v = self.get(key, required, default)
         if not isinstance(v, str):
             raise self.err(key, "must be a string")
+        if not _is_text(v):
+            raise self.err(key, "must be text (a \\u escape of a lone surrogate is not)")
         if required and not v.strip():
             raise self.err(key, "must not be empty")
         return v
 
     def num(self, key: str, required: bool = True, default: float = 0.0, positive=False):
         v = self.get(key, required, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
             raise self.err(key, "must be a finite number")
         if positive and v <= 0:
             raise self.err(key, "must be > 0")
@@ -264,12 +284,31 @@ class _Fields:
         return _Fields(self.file, self.obj[key][index], f"{self._name(key)}[{index}]")
 
 
+def _is_text(v: str) -> bool:
+    try:
+        v.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
+def _numbers(v) -> np.ndarray | None:
+    """A JSON list (of lists) of numbers as a float array, or None when it is not one
+    (strings, booleans, ragged lists, integers too large for a float are not)."""
+    try:
+        a = np.asarray(v)
+    except (ValueError, TypeError, OverflowError, RecursionError):
+        return None
+    if a.dtype.kind not in "iuf":
+        return None
+    return a.astype(float)
+
+
 def _matrix4(f: _Fields, key: str) -> np.ndarray:
     v = f.get(key)
-    try:
-        m = np.asarray(v, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise f.err(key, "must be a 4x4 matrix of numbers (list of 4 rows)") from e
+    m = _numbers(v)
+    if m is None:
+        raise f.err(key, "must be a 4x4 matrix of numbers (list of 4 rows)")
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
         raise f.err(key, "must be a 4x4 matrix of finite numbers (list of 4 rows)")
     if not np.allclose(m[3], [0, 0, 0, 1]):
@@ -286,6 +325,7 @@ def _range(f: _Fields, key: str) -> tuple[float, float]:
         not isinstance(v, list)
         or len(v) != 2
         or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        or not all(_finite(x) for x in v)
         or not v[0] < v[1]
     ):
         raise f.err(key, "must be [min, max] with min < max (mm)")
@@ -302,75 +342,75 @@ def _pose(f: _Fields) -> ProbePose:
     )
 
 
-def _member(root: Path, f: _Fields, key: str, required: bool = True) -> Path | None:
-    """A file named by the manifest: relative, inside the case, existing."""
+def _member(files: CaseFiles, f: _Fields, key: str, required: bool = True) -> str | None:
+    """A file named by the manifest: relative, inside the case, a regular file."""
     rel = f.str(key, required=required, default="") if required or f.has(key) else ""
     if not rel:
         return None
-    p = Path(rel)
-    if p.is_absolute() or ".." in p.parts:
+    clean = check_relpath(rel)
+    if clean is None:
         raise f.err(key, f"must be a path relative to the case directory, got {rel!r}")
-    full = root / p
-    if not full.is_file():
+    problem = files.problem(clean)
+    if problem == "not found in the case":
         raise f.err(key, f"file {rel!r} not found in the case")
-    return full
+    if problem is not None:
+        raise f.err(key, f"file {rel!r} {problem}")
+    return clean
 
 
 def load_case(path: str | Path) -> Case:
-    """Load and validate a case directory or archive (.zip, .tar, .tar.gz, .tgz)."""
-    path = Path(path)
-    if path.is_dir():
-        return _load_dir(path, path)
-    if not path.exists():
-        raise CaseError(str(path), None, "no such case directory or archive")
-    with tempfile.TemporaryDirectory(prefix="husp-case-") as tmp:
-        root = _extract(path, Path(tmp))
-        case = _load_dir(root, path)
+    """Load and validate a case directory or archive (.zip, .tar, .tar.gz, .tgz).
+
+    The case is untrusted input (docs/case-format.md §9): whatever its files hold, this
+    returns a Case or raises CaseError, reads nothing outside the case and stays within
+    the size limits of husp.cases.files."""
+    return _load(Path(path), data=True)
+
+
+def load_manifest(path: str | Path) -> Case:
+    """The case without its image data: case.json and the teaching texts validated, every
+    named file checked to be a regular file of the case, but frames, volumes, labels,
+    polygons and fibres not read (they are None). Cheap: what a library lists."""
+    return _load(Path(path), data=False)
+
+
+def _load(path: Path, data: bool) -> Case:
+    try:
+        with open_case_files(path) as files:
+            case = _load_files(files, path, data)
+    except MemoryError:
+        raise CaseError(str(path), None, "too large to load in memory") from None
     case.path = path
     return case
 
 
-def _extract(archive: Path, dest: Path) -> Path:
-    name = archive.name
+def _parse_json(text: bytes, file: str):
+    """Strict JSON: UTF-8, no NaN/Infinity, no number too large for a float, bounded nesting."""
+
+    def constant(name):
+        raise ValueError(f"{name} is not allowed")
+
+    def number(s):
+        v = float(s)
+        if not math.isfinite(v):
+            raise ValueError(f"number {s[:20]} is too large")
+        return v
+
     try:
-        if zipfile.is_zipfile(archive):
-            with zipfile.ZipFile(archive) as z:
-                for m in z.namelist():
-                    _check_member(name, m)
-                z.extractall(dest)
-        elif tarfile.is_tarfile(archive):
-            with tarfile.open(archive) as t:
-                for m in t.getmembers():
-                    _check_member(name, m.name)
-                    if not (m.isfile() or m.isdir()):
-                        raise CaseError(name, m.name, "archives may hold only files and folders")
-                t.extractall(dest, filter="data")
-        else:
-            raise CaseError(name, None, "not a case directory, .zip or .tar archive")
-    except (zipfile.BadZipFile, tarfile.TarError, EOFError, OSError) as e:
-        raise CaseError(name, None, f"corrupt archive: {e}") from e
-    if (dest / MANIFEST).is_file():
-        return dest
-    subdirs = [p for p in dest.iterdir() if p.is_dir()]
-    if len(subdirs) == 1 and (subdirs[0] / MANIFEST).is_file():
-        return subdirs[0]
-    raise CaseError(name, None, f"no {MANIFEST} at the top of the archive or its single folder")
+        return json.loads(text.decode("utf-8"), parse_constant=constant, parse_float=number)
+    except RecursionError:
+        raise CaseError(file, None, "not valid JSON: nested too deeply") from None
+    except ValueError as e:  # JSONDecodeError, UnicodeDecodeError, too many int digits
+        raise CaseError(file, None, f"not valid JSON: {e}") from None
 
 
-def _check_member(archive: str, member: str) -> None:
-    p = Path(member)
-    if p.is_absolute() or ".." in p.parts:
-        raise CaseError(archive, member, "unsafe path in archive")
-
-
-def _load_dir(root: Path, shown: Path) -> Case:
-    mpath = root / MANIFEST
-    if not mpath.is_file():
+def _load_files(files: CaseFiles, shown: Path, data: bool = True) -> Case:
+    problem = files.problem(MANIFEST)
+    if problem == "not found in the case":
         raise CaseError(str(shown / MANIFEST), None, "not found: a case needs a case.json")
-    try:
-        raw = json.loads(mpath.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise CaseError(MANIFEST, None, f"not valid JSON: {e}") from e
+    if problem is not None:
+        raise CaseError(MANIFEST, None, problem)
+    raw = _parse_json(files.read(MANIFEST, MAX_TEXT_BYTES), MANIFEST)
     m = _Fields(MANIFEST, raw)
 
     version = m.get("format_version")
@@ -382,7 +422,7 @@ def _load_dir(root: Path, shown: Path) -> Case:
         )
 
     case_id = m.str("id")
-    if not _ID_RE.match(case_id):
+    if not _ID_RE.fullmatch(case_id) or len(case_id) > 200:
         raise m.err("id", "must be lower-case letters, digits, '_', '-', '.'")
     side = m.str("side")
     if side not in SIDES:
@@ -400,15 +440,16 @@ def _load_dir(root: Path, shown: Path) -> Case:
         depth_mm=probe_f.num("depth_mm", positive=True),
         mm_per_px=probe_f.num("mm_per_px", positive=True),
     )
-    if probe.width_px > 4096 or probe.height_px > 4096:
+    # compared as floats first: a tiny mm_per_px must not overflow int(round(...))
+    if probe.width_mm / probe.mm_per_px > 4095 or probe.depth_mm / probe.mm_per_px > 4095:
         raise probe_f.err("mm_per_px", "gives an image larger than 4096 px")
 
     src = m.obj_("image_source")
-    frames_path = _member(root, src, "frames", required=False)
-    volume_path = _member(root, src, "volume", required=False)
-    labels_path = _member(root, src, "labels", required=False)
-    polygons_path = _member(root, src, "polygons", required=False)
-    fibres_path = _member(root, src, "fibres", required=False)
+    frames_path = _member(files, src, "frames", required=False)
+    volume_path = _member(files, src, "volume", required=False)
+    labels_path = _member(files, src, "labels", required=False)
+    polygons_path = _member(files, src, "polygons", required=False)
+    fibres_path = _member(files, src, "fibres", required=False)
     if frames_path is None and volume_path is None:
         raise src.err("frames", "a case needs frames, a volume, or both")
     preferred = src.str("preferred", required=False, default="")
@@ -421,14 +462,16 @@ def _load_dir(root: Path, shown: Path) -> Case:
     if preferred == "frame" and frames_path is None:
         raise src.err("preferred", "'frame' needs frames")
 
-    frames = _read_frames(frames_path) if frames_path else None
-    volume = read_nrrd_volume(volume_path) if volume_path else None
-    labels = read_nrrd_volume(labels_path) if labels_path else None
-    if labels is not None and not np.issubdtype(labels.data.dtype, np.integer):
-        raise CaseError(labels_path.name, "type", "a label volume must hold integers")
-    if fibres_path is not None and labels is None:
+    if fibres_path is not None and labels_path is None:
         raise src.err("fibres", "needs image_source.labels (which pixels are fibrous)")
-    fibres = _read_fibres(fibres_path) if fibres_path else None
+    frames = volume = labels = fibres = None
+    if data:
+        frames = _read_frames(files, frames_path) if frames_path else None
+        volume = read_nrrd_member(files, volume_path) if volume_path else None
+        labels = read_nrrd_member(files, labels_path) if labels_path else None
+        if labels is not None and not np.issubdtype(labels.data.dtype, np.integer):
+            raise CaseError(labels_path, "type", "a label volume must hold integers")
+        fibres = _read_fibres(files, fibres_path) if fibres_path else None
 
     structures = []
     names = set()
@@ -446,17 +489,21 @@ def _load_dir(root: Path, shown: Path) -> Case:
             raise s.err("colour", "must be '#rrggbb'")
         label = s.get("label", required=False)
         if label is not None:
-            if isinstance(label, bool) or not isinstance(label, int) or label <= 0:
-                raise s.err("label", "must be an integer > 0 (0 is background)")
-            if labels is None:
+            if isinstance(label, bool) or not isinstance(label, int) or not 0 < label <= MAX_LABEL:
+                raise s.err("label", f"must be an integer 1 .. {MAX_LABEL} (0 is background)")
+            if labels_path is None:
                 raise s.err("label", "needs image_source.labels (a label volume)")
+            if labels is not None and label > np.iinfo(labels.data.dtype).max:
+                raise s.err("label", f"does not fit the label volume's {labels.data.dtype}")
             if any(x.label == label for x in structures):
                 raise s.err("label", f"label {label} is used by two structures")
         structures.append(
             Structure(name, kind, colour, label, s.str("description", required=False))
         )
 
-    polygons = _read_polygons(polygons_path, names, frames) if polygons_path else None
+    polygons = None
+    if data and polygons_path:
+        polygons = _read_polygons(files, polygons_path, names, frames)
 
     targets = []
     ids = set()
@@ -468,7 +515,7 @@ def _load_dir(root: Path, shown: Path) -> Case:
         ids.add(tid)
         req = t.list("required_structures", required=False)
         for j, n in enumerate(req):
-            if n not in names:
+            if not isinstance(n, str) or n not in names:
                 raise CaseError(
                     MANIFEST,
                     f"{t.path}.required_structures[{j}]",
@@ -489,9 +536,9 @@ def _load_dir(root: Path, shown: Path) -> Case:
 
     te = m.obj_("teaching")
     teaching = Teaching(
-        anatomy=_read_text(root, te, "anatomy"),
-        reading=_read_text(root, te, "reading"),
-        mistakes=_read_text(root, te, "mistakes"),
+        anatomy=_read_text(files, te, "anatomy"),
+        reading=_read_text(files, te, "reading"),
+        mistakes=_read_text(files, te, "mistakes"),
     )
 
     prov = m.get("provenance", required=False, default={})
@@ -520,33 +567,77 @@ def _load_dir(root: Path, shown: Path) -> Case:
     )
 
 
-def _read_text(root: Path, f: _Fields, key: str) -> str:
-    p = _member(root, f, key)
+def _read_text(files: CaseFiles, f: _Fields, key: str) -> str:
+    rel = _member(files, f, key)
     try:
-        text = p.read_text(encoding="utf-8")
+        text = files.read(rel, MAX_TEXT_BYTES).decode("utf-8")
     except UnicodeDecodeError as e:
-        raise f.err(key, f"{p.name} is not UTF-8 text") from e
+        raise f.err(key, f"{rel} is not UTF-8 text") from e
     if not text.strip():
-        raise f.err(key, f"{p.name} is empty")
+        raise f.err(key, f"{rel} is empty")
     return text
 
 
-def _read_npz(path: Path, what: str, required: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """The arrays of a case's .npz archive, with the required keys present."""
+def _read_npz(
+    files: CaseFiles, rel: str, what: str, required: tuple[str, ...]
+) -> dict[str, np.ndarray]:
+    """The arrays of a case's .npz archive, with the required keys present. Read by this
+    function, not np.load: each member's .npy header is checked against the member's size
+    before anything is allocated, and only plain numeric arrays are accepted."""
+    data = files.read(rel, MAX_FILE_BYTES)
+    arrays: dict[str, np.ndarray] = {}
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as e:
-        raise CaseError(path.name, None, f"cannot read {what} archive: {e}") from e
+        with zipfile.ZipFile(io.BytesIO(data)) as z:
+            infos = [i for i in z.infolist() if i.filename.endswith(".npy")]
+            if len(infos) > MAX_NPZ_MEMBERS:
+                raise CaseError(rel, None, f"more than {MAX_NPZ_MEMBERS} arrays")
+            for info in infos:
+                key = info.filename[: -len(".npy")]
+                if info.flag_bits & 0x1:
+                    raise CaseError(rel, key, "is encrypted")
+                if info.file_size > MAX_FILE_BYTES:
+                    raise CaseError(rel, key, f"over the limit of {MAX_FILE_BYTES} bytes")
+                with z.open(info) as f:
+                    arrays[key] = _read_npy(f, info.file_size, rel, key)
+    except ARCHIVE_ERRORS as e:
+        raise CaseError(rel, None, f"cannot read {what} archive: {e}") from None
     for key in required:
         if key not in arrays:
-            raise CaseError(path.name, key, "is required")
+            raise CaseError(rel, key, "is required")
     return arrays
 
 
-def _read_frames(path: Path) -> Frames:
-    name = path.name
-    arrays = _read_npz(path, "frames", ("pixels", "image_to_recording"))
+def _read_npy(f, size: int, rel: str, key: str) -> np.ndarray:
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(f)
+        if version == (1, 0):
+            shape, fortran, dtype = fmt.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, fortran, dtype = fmt.read_array_header_2_0(f)
+        else:
+            raise CaseError(rel, key, f".npy version {version} is not supported")
+    except (ValueError, TypeError, KeyError, SyntaxError, RecursionError, OverflowError) as e:
+        raise CaseError(rel, key, f"not a .npy array: {e}") from None
+    if dtype.hasobject or dtype.kind not in "biuf" or dtype.fields is not None:
+        raise CaseError(rel, key, f"must be a plain numeric array, got {dtype}")
+    count = math.prod(shape)
+    nbytes = count * dtype.itemsize
+    if nbytes != size - f.tell():
+        raise CaseError(rel, key, f"its header says {nbytes} bytes, it holds {size - f.tell()}")
+    buf = bytearray(nbytes)
+    view, got = memoryview(buf), 0
+    while got < nbytes:
+        n = f.readinto(view[got:])
+        if not n:
+            raise CaseError(rel, key, "truncated")
+        got += n
+    return np.frombuffer(buf, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+
+
+def _read_frames(files: CaseFiles, rel: str) -> Frames:
+    name = rel
+    arrays = _read_npz(files, rel, "frames", ("pixels", "image_to_recording"))
     px = arrays["pixels"]
     if px.dtype != np.uint8 or px.ndim != 3 or min(px.shape) < 1:
         raise CaseError(name, "pixels", f"must be uint8 (N, H, W), got {px.dtype} {px.shape}")
@@ -568,7 +659,9 @@ def _read_frames(path: Path) -> Frames:
             name, f"image_to_recording[{bad[0]}]", "column and row axes more than 12° off square"
         )
     ts = arrays.get("timestamps_s")
-    if ts is not None and (ts.shape != (n,) or not np.all(np.isfinite(ts))):
+    if ts is not None and (
+        ts.shape != (n,) or ts.dtype.kind not in "iuf" or not np.all(np.isfinite(ts))
+    ):
         raise CaseError(name, "timestamps_s", f"must be (N={n},) finite")
     si = arrays.get("source_index")
     if si is not None and (si.shape != (n,) or not np.issubdtype(si.dtype, np.integer)):
@@ -576,9 +669,9 @@ def _read_frames(path: Path) -> Frames:
     return Frames(px, m.astype(float), ts, si)
 
 
-def _read_fibres(path: Path) -> Fibres:
-    name = path.name
-    arrays = _read_npz(path, "fibres", ("direction", "index_to_recording"))
+def _read_fibres(files: CaseFiles, rel: str) -> Fibres:
+    name = rel
+    arrays = _read_npz(files, rel, "fibres", ("direction", "index_to_recording"))
     d = arrays["direction"]
     if d.dtype != np.int8 or d.ndim != 4 or d.shape[3] != 3 or min(d.shape) < 1:
         raise CaseError(name, "direction", f"must be int8 (nx, ny, nz, 3), got {d.dtype} {d.shape}")
@@ -588,24 +681,21 @@ def _read_fibres(path: Path) -> Fibres:
     if not np.allclose(m[3], [0, 0, 0, 1]) or abs(np.linalg.det(m[:3, :3])) < 1e-9:
         raise CaseError(name, "index_to_recording", "must be affine and invertible")
     dr = arrays.get("dynamic_range_db", np.array(60.0))
-    if dr.shape != () or not np.isfinite(dr) or float(dr) <= 0:
+    if dr.shape != () or dr.dtype.kind not in "iuf" or not np.isfinite(dr) or float(dr) <= 0:
         raise CaseError(name, "dynamic_range_db", "must be a number > 0")
     return Fibres(d, m.astype(float), float(dr))
 
 
-def _read_polygons(path: Path, names: set[str], frames: Frames | None):
-    name = path.name
+def _read_polygons(files: CaseFiles, rel: str, names: set[str], frames: Frames | None):
+    name = rel
     if frames is None:
         raise CaseError(name, None, "per-frame polygons need image_source.frames")
-    try:
-        raw = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise CaseError(name, None, f"not valid JSON: {e}") from e
+    raw = _parse_json(files.read(rel, MAX_JSON_BYTES), name)
     if not isinstance(raw, dict) or not isinstance(raw.get("frames"), dict):
         raise CaseError(name, "frames", "must be an object {frame index: {structure: lines}}")
     out: dict[int, dict[str, list[np.ndarray]]] = {}
     for key, per in raw["frames"].items():
-        if not key.isdigit() or int(key) >= frames.count:
+        if not re.fullmatch(r"[0-9]{1,12}", key) or int(key) >= frames.count:
             raise CaseError(name, f"frames.{key}", f"must be a frame index < {frames.count}")
         if not isinstance(per, dict):
             raise CaseError(name, f"frames.{key}", "must be an object {structure: lines}")
@@ -615,9 +705,8 @@ def _read_polygons(path: Path, names: set[str], frames: Frames | None):
                 raise CaseError(name, f"frames.{key}.{sname}", "unknown structure")
             arrs = []
             for li, line in enumerate(lines if isinstance(lines, list) else [None]):
-                try:
-                    a = np.asarray(line, dtype=float)
-                except (TypeError, ValueError):
+                a = _numbers(line)
+                if a is None:
                     a = np.zeros((0,))
                 if a.ndim != 2 or a.shape[1] != 2 or a.shape[0] < 2 or not np.all(np.isfinite(a)):
                     raise CaseError(

@@ -8,6 +8,8 @@ unit vectors (the NRRD "space directions" are those columns scaled by the spacin
 
 from __future__ import annotations
 
+import bz2
+import posixpath
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +18,7 @@ import nrrd
 import numpy as np
 
 from husp.cases.errors import CaseError
+from husp.cases.files import MAX_FILE_BYTES, CaseFiles, DirFiles, check_relpath
 
 NRRD_SPACE = "left-posterior-superior"  # what PLUS's MetaIO "RAI" means; Slicer reads it
 
@@ -58,33 +61,226 @@ class Volume:
 
 
 def read_nrrd_volume(path: Path) -> Volume:
-    path = Path(path)
+    """A NRRD file named by the user (a detached data file must lie in its folder)."""
+    path = Path(path).resolve()
+    with DirFiles(path.parent) as files:
+        return read_nrrd_member(files, path.name)
+
+
+# NRRD type names (pynrrd's table) -> numpy kind and size; 'block' is not a volume
+_NRRD_TYPES = {
+    **dict.fromkeys(["signed char", "int8", "int8_t"], "i1"),
+    **dict.fromkeys(["uchar", "unsigned char", "uint8", "uint8_t"], "u1"),
+    **dict.fromkeys(
+        ["short", "short int", "signed short", "signed short int", "int16", "int16_t"], "i2"
+    ),
+    **dict.fromkeys(["ushort", "unsigned short", "unsigned short int", "uint16", "uint16_t"], "u2"),
+    **dict.fromkeys(["int", "signed int", "int32", "int32_t"], "i4"),
+    **dict.fromkeys(["uint", "unsigned int", "uint32", "uint32_t"], "u4"),
+    **dict.fromkeys(
+        [
+            "longlong",
+            "long long",
+            "long long int",
+            "signed long long",
+            "signed long long int",
+            "int64",
+            "int64_t",
+        ],
+        "i8",
+    ),  # fmt: skip
+    **dict.fromkeys(
+        ["ulonglong", "unsigned long long", "unsigned long long int", "uint64", "uint64_t"], "u8"
+    ),
+    "float": "f4",
+    "double": "f8",
+}
+NRRD_MAX_HEADER = 1 << 20
+#: pynrrd's header parsers raise these on values that are not what a field holds
+_HEADER_ERRORS = (nrrd.NRRDError, ValueError, TypeError, IndexError, KeyError, OverflowError)
+
+
+def read_nrrd_member(files: CaseFiles, rel: str) -> Volume:
+    """A 3-D NRRD volume of a case, read under the case's trust rules: the header is parsed
+    by pynrrd, the data by this reader, which checks the sizes the header declares against
+    the bytes there are before it reads, bounds every skip and decompression, and opens a
+    detached data file only through `files` (relative, inside the header's folder)."""
+    data = files.read(rel, MAX_FILE_BYTES)
+    if not data.startswith(b"NRRD"):
+        raise CaseError(rel, None, "cannot read NRRD: not a NRRD file (no NRRD magic)")
+    lines, end = [], None
+    pos = 0
+    while pos < min(len(data), NRRD_MAX_HEADER):
+        nl = data.find(b"\n", pos, NRRD_MAX_HEADER)
+        line = data[pos : (nl + 1 if nl >= 0 else min(len(data), NRRD_MAX_HEADER))]
+        pos += len(line)
+        text = line.decode("ascii", "ignore").rstrip()
+        if lines and text == "":
+            end = pos
+            break
+        lines.append(text)
+        if nl < 0:
+            break
+    if end is None and len(data) > NRRD_MAX_HEADER:
+        raise CaseError(rel, None, f"cannot read NRRD: header longer than {NRRD_MAX_HEADER} bytes")
     try:
-        data, header = nrrd.read(str(path), index_order="F")
-    except (nrrd.NRRDError, OSError, ValueError, zlib.error, EOFError) as e:
-        raise CaseError(path.name, None, f"cannot read NRRD: {e}") from e
-    if data.ndim != 3:
-        raise CaseError(path.name, "dimension", f"must be 3, got {data.ndim}")
-    sd = header.get("space directions")
-    if sd is None:
-        spacing = np.asarray(header.get("spacings", [1.0, 1.0, 1.0]), dtype=float)
-        directions = np.eye(3)
+        header = nrrd.read_header(lines)
+    except _HEADER_ERRORS as e:
+        raise CaseError(rel, None, f"cannot read NRRD: {e}") from None
+
+    def field(*names, default=None):
+        for n in names:
+            if n in header:
+                return header[n]
+        return default
+
+    if end is None and field("data file", "datafile") is None:
+        raise CaseError(rel, None, "cannot read NRRD: no blank line after the header (truncated?)")
+    for req in ("type", "dimension", "sizes", "encoding"):
+        if req not in header:
+            raise CaseError(rel, req, "is required")
+    if header["dimension"] != 3:
+        raise CaseError(rel, "dimension", f"must be 3, got {header['dimension']}")
+    sizes = [int(n) for n in np.asarray(header["sizes"]).reshape(-1)]
+    if len(sizes) != 3 or min(sizes) < 1:
+        raise CaseError(rel, "sizes", f"must be three sizes >= 1, got {sizes}")
+    code = _NRRD_TYPES.get(str(header["type"]))
+    if code is None:
+        raise CaseError(rel, "type", f"unsupported type {header['type']!r}")
+    encoding = str(header["encoding"]).lower()
+    if encoding not in ("raw", "gzip", "gz", "bzip2", "bz2", "ascii", "text", "txt"):
+        raise CaseError(rel, "encoding", f"unsupported encoding {header['encoding']!r}")
+    dtype = np.dtype(code)
+    if dtype.itemsize > 1 and encoding not in ("ascii", "text", "txt"):
+        endian = field("endian")
+        if endian not in ("little", "big"):
+            raise CaseError(rel, "endian", "must be 'little' or 'big' for this type")
+        dtype = dtype.newbyteorder("<" if endian == "little" else ">")
+    count = sizes[0] * sizes[1] * sizes[2]
+    nbytes = count * dtype.itemsize
+    if nbytes > MAX_FILE_BYTES:
+        raise CaseError(rel, "sizes", f"{nbytes} bytes of data, over the limit of {MAX_FILE_BYTES}")
+    line_skip = field("line skip", "lineskip", default=0)
+    byte_skip = field("byte skip", "byteskip", default=0)
+    if not 0 <= line_skip:
+        raise CaseError(rel, "line skip", "must be >= 0")
+    if not -1 <= byte_skip <= MAX_FILE_BYTES:
+        raise CaseError(rel, "byte skip", f"must be -1 .. {MAX_FILE_BYTES}")
+
+    data_file = field("data file", "datafile")
+    if data_file is not None:
+        parts = str(data_file).split()
+        if len(parts) != 1 or parts[0] == "LIST":
+            raise CaseError(rel, "data file", "only one data file is supported")
+        name = check_relpath(parts[0])
+        if name is None:
+            raise CaseError(
+                rel, "data file", f"must be a relative path in the header's folder: {parts[0]!r}"
+            )
+        folder = posixpath.dirname(rel)
+        src_name = posixpath.join(folder, name) if folder else name
+        src = memoryview(files.read(src_name, MAX_FILE_BYTES))
     else:
-        sd = np.asarray(sd, dtype=float)
-        if sd.shape != (3, 3) or not np.all(np.isfinite(sd)):
-            raise CaseError(path.name, "space directions", "must be three 3-vectors")
-        spacing = np.linalg.norm(sd, axis=1)
-        if np.any(spacing <= 0):
-            raise CaseError(path.name, "space directions", "a zero-length axis")
-        directions = (sd / spacing[:, None]).T
-    origin = np.asarray(header.get("space origin", [0.0, 0.0, 0.0]), dtype=float)
+        src_name = rel
+        src = memoryview(data)[end:]
+
+    off = _skip_lines(src, line_skip)
+    if off < 0:
+        raise CaseError(rel, "line skip", f"skips past the end of {src_name}")
+    src = src[off:]
+
+    if encoding == "raw":
+        start = len(src) - nbytes if byte_skip == -1 else byte_skip
+        if start < 0 or len(src) - start != nbytes:
+            held = len(src) - max(start, 0)
+            raise CaseError(rel, "sizes", f"say {nbytes} bytes of data, {src_name} holds {held}")
+        arr = np.frombuffer(src, dtype=dtype, count=count, offset=start)
+    elif encoding in ("gzip", "gz", "bzip2", "bz2"):
+        want = nbytes + max(byte_skip, 0)
+        dec = (
+            zlib.decompressobj(zlib.MAX_WBITS | 16)
+            if encoding in ("gzip", "gz")
+            else (bz2.BZ2Decompressor())
+        )
+        limit = MAX_FILE_BYTES + 1 if byte_skip == -1 else want + 1
+        try:
+            out = dec.decompress(src, limit)
+        except (zlib.error, OSError, EOFError, ValueError) as e:
+            raise CaseError(rel, None, f"cannot read NRRD: corrupt {encoding} data: {e}") from None
+        if len(out) >= limit:
+            raise CaseError(rel, "sizes", f"the data decompress to more than {limit - 1} bytes")
+        if byte_skip == -1:
+            if len(out) < nbytes:
+                raise CaseError(rel, "sizes", f"say {nbytes} bytes, the data hold {len(out)}")
+            out = out[len(out) - nbytes :]
+        elif len(out) != want:
+            raise CaseError(
+                rel, "sizes", f"say {nbytes} bytes, the data hold {len(out) - max(byte_skip, 0)}"
+            )
+        else:
+            out = out[byte_skip:]
+        arr = np.frombuffer(out, dtype=dtype, count=count)
+    else:  # ascii: numbers separated by white space
+        try:
+            tokens = bytes(src).decode("ascii").split()
+            if len(tokens) != count:
+                raise CaseError(rel, "sizes", f"say {count} values, the data hold {len(tokens)}")
+            vals = np.array(tokens, dtype=np.float64)
+        except (UnicodeDecodeError, ValueError) as e:
+            raise CaseError(rel, None, f"cannot read NRRD: bad ascii data: {e}") from None
+        info = np.finfo(dtype) if dtype.kind == "f" else np.iinfo(dtype)
+        if not np.all(np.isfinite(vals)) or vals.min() < info.min or vals.max() > info.max:
+            raise CaseError(rel, None, f"cannot read NRRD: ascii values outside {dtype}")
+        arr = vals.astype(dtype)
+    arr = arr.reshape(sizes, order="F")
+    if not arr.dtype.isnative:
+        arr = arr.astype(arr.dtype.newbyteorder("="))
+
+    sd = header.get("space directions")
+    try:
+        if sd is None:
+            spacing = np.asarray(header.get("spacings", [1.0, 1.0, 1.0]), dtype=float)
+            if spacing.shape != (3,):
+                raise CaseError(rel, "spacings", "must be three numbers")
+            directions = np.eye(3)
+        else:
+            sd = np.asarray(sd, dtype=float)
+            if sd.shape != (3, 3) or not np.all(np.isfinite(sd)):
+                raise CaseError(rel, "space directions", "must be three 3-vectors")
+            spacing = np.linalg.norm(sd, axis=1)
+            if np.any(spacing <= 0):
+                raise CaseError(rel, "space directions", "a zero-length axis")
+            directions = (sd / spacing[:, None]).T
+        origin = np.asarray(header.get("space origin", [0.0, 0.0, 0.0]), dtype=float)
+    except (TypeError, ValueError) as e:
+        raise CaseError(rel, "space directions", f"must be numbers: {e}") from None
+    if origin.shape != (3,):
+        raise CaseError(rel, "space origin", "must be a 3-vector")
     space = header.get("space", NRRD_SPACE)
     if space in ("right-anterior-superior", "RAS"):  # bring RAS files into LPS
         flip = np.diag([-1.0, -1.0, 1.0])
         origin, directions = flip @ origin, flip @ directions
-    vol = Volume(np.ascontiguousarray(data), origin, spacing, directions)
-    vol.validate(path.name)
+    vol = Volume(np.ascontiguousarray(arr), origin, spacing, directions)
+    vol.validate(rel)
     return vol
+
+
+def _skip_lines(buf: memoryview, n: int) -> int:
+    """The offset just after the n-th newline of buf, or -1 if it has fewer: one pass over
+    the data however large n is."""
+    step, start = 1 << 20, 0
+    while n > 0 and start < len(buf):
+        chunk = bytes(buf[start : start + step])
+        k = chunk.count(b"\n")
+        if k < n:
+            n -= k
+            start += len(chunk)
+            continue
+        i = -1
+        for _ in range(n):
+            i = chunk.find(b"\n", i + 1)
+        return start + i + 1
+    return start if n == 0 else -1
 
 
 def write_nrrd_volume(path: Path, vol: Volume, compress: bool = True) -> None:
