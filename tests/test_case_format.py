@@ -1,6 +1,7 @@
 """The case format: round trip, archives, and validation errors that name file and field."""
 
 import json
+import os
 import shutil
 
 import numpy as np
@@ -147,3 +148,293 @@ def test_saved_case_folder_is_readable_by_others(tmp_path):
     finally:
         os.umask(old)
     assert d.stat().st_mode & 0o777 == 0o755
+
+
+# ---------------------------------------------------------------------------- untrusted input
+# Case files are shared across a class: whatever a case holds, load_case returns a Case or
+# raises CaseError ("file: field: message"), in bounded time, reading nothing outside the
+# case (docs/case-format.md §9).
+
+
+def nrrd_bytes(header: dict, payload: bytes = b"", magic: bytes = b"NRRD0004") -> bytes:
+    lines = [magic.decode()] + [f"{k}: {v}" for k, v in header.items()]
+    return ("\n".join(lines) + "\n\n").encode() + payload
+
+
+VOLUME_HEADER = {
+    "type": "uint8",
+    "dimension": 3,
+    "space": "left-posterior-superior",
+    "sizes": "4 4 4",
+    "space directions": "(1,0,0) (0,1,0) (0,0,1)",
+    "encoding": "raw",
+}
+
+
+def with_volume(case_dir, data: bytes, name="volume.nrrd"):
+    (case_dir / name).write_bytes(data)
+    _edit(case_dir, lambda m: m["image_source"].update(volume=name))
+
+
+def expect_invalid(case_path, *fragments):
+    with pytest.raises(CaseError) as e:
+        load_case(case_path)
+    text = str(e.value)
+    assert text.count(": ") >= 1, text  # file: [field: ] message
+    for f in fragments:
+        assert f in text, text
+    return text
+
+
+@pytest.mark.timeout(20)
+@pytest.mark.parametrize(
+    "edit, expected",
+    [
+        (lambda m: m.update(targets=5), "case.json: targets: must be a list"),
+        (lambda m: m.update(structures={"a": 1}), "case.json: structures: must be a list"),
+        (lambda m: m.update(pad=[1, 2]), "case.json: pad: must be an object"),
+        (lambda m: m["targets"][0].update(required_structures=[["nerve"]]), "unknown structure"),
+        (lambda m: m["pad"].update(pad_to_recording=[[10**400] * 4] * 4), "pad.pad_to_recording"),
+        (lambda m: m["pad"].update(x_range_mm=[-(10**400), 1]), "pad.x_range_mm"),
+        (lambda m: m["probe"].update(width_mm=10**400), "probe.width_mm: must be a finite"),
+        (lambda m: m["probe"].update(mm_per_px=1e-300), "probe.mm_per_px: gives an image"),
+        (lambda m: m["structures"][0].update(label=10**30), "structures[0].label"),
+        (lambda m: m.update(title="\ud800"), "case.json: title: must be text"),
+        (lambda m: m.update(id="tiny\n"), "case.json: id: must be lower-case"),
+        (lambda m: m["image_source"].update(volume="/etc/passwd"), "must be a path relative"),
+        (lambda m: m["teaching"].update(anatomy=["a.md"]), "teaching.anatomy: must be a string"),
+    ],
+)
+def test_wrong_json_types_and_values_are_invalid(case_dir, edit, expected):
+    _edit(case_dir, edit)
+    expect_invalid(case_dir, expected)
+
+
+@pytest.mark.timeout(20)
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("[" * 100000 + "]" * 100000, "case.json: not valid JSON: nested too deeply"),
+        ('{"format_version": NaN}', "case.json: not valid JSON: NaN is not allowed"),
+        ('{"format_version": 1e999}', "case.json: not valid JSON: number 1e999 is too large"),
+        ('{"format_version": ' + "1" * 5000 + "}", "case.json: not valid JSON"),
+        ('"just a string"', "case.json: (top level): must be an object"),
+        (b"\xff\xfe{}", "case.json: not valid JSON"),
+    ],
+)
+def test_bad_manifest_text_is_invalid(case_dir, text, expected):
+    p = case_dir / "case.json"
+    p.write_bytes(text if isinstance(text, bytes) else text.encode())
+    expect_invalid(case_dir, expected)
+
+
+def _npz(path, **arrays):
+    np.savez(path, **arrays)
+
+
+@pytest.mark.timeout(20)
+@pytest.mark.parametrize(
+    "mutate, expected",
+    [
+        (lambda a: a.update(timestamps_s=np.array(["a"] * 5)), "frames.npz: timestamps_s"),
+        (lambda a: a.update(pixels=a["pixels"].astype(np.float32)), "frames.npz: pixels"),
+        (lambda a: a.update(pixels=a["pixels"][0]), "frames.npz: pixels: must be uint8"),
+        (lambda a: a.update(image_to_recording=np.zeros((5, 4, 4), complex)), "image_to_recording"),
+        (lambda a: a.pop("pixels"), "frames.npz: pixels: is required"),
+    ],
+)
+def test_bad_frames_arrays_are_invalid(case_dir, mutate, expected):
+    with np.load(case_dir / "frames.npz") as z:
+        arrays = dict(z)
+    mutate(arrays)
+    _npz(case_dir / "frames.npz", **arrays)
+    expect_invalid(case_dir, expected)
+
+
+def test_npz_that_is_not_arrays_is_invalid(case_dir):
+    import zipfile
+
+    p = case_dir / "frames.npz"
+    with zipfile.ZipFile(p, "w") as z:
+        z.writestr("pixels.txt", "hello")
+        z.writestr("image_to_recording.npy", b"\x93NUMPY\x01\x00" + b"\x00" * 40)
+    expect_invalid(case_dir, "frames.npz: image_to_recording: not a .npy array")
+    # a .npy header that promises far more than the member holds: refused before allocating
+    with zipfile.ZipFile(p, "w") as z:
+        hdr = "{'descr': '|u1', 'fortran_order': False, 'shape': (100000, 100000, 1000), }"
+        hdr = hdr.ljust(118) + "\n"
+        z.writestr(
+            "pixels.npy", b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr.encode()
+        )
+    expect_invalid(case_dir, "frames.npz: pixels: its header says 10000000000000 bytes")
+    p.write_bytes(b"PK\x03\x04 truncated")
+    expect_invalid(case_dir, "frames.npz: cannot read frames archive")
+
+
+@pytest.mark.timeout(20)
+@pytest.mark.parametrize(
+    "header, payload, expected",
+    [
+        (
+            {**VOLUME_HEADER, "line skip": 99999999999},
+            bytes(64),
+            "volume.nrrd: line skip: skips past",
+        ),
+        ({**VOLUME_HEADER, "byte skip": 10**12}, bytes(64), "volume.nrrd: byte skip"),
+        ({**VOLUME_HEADER, "sizes": "100000 100000 100000"}, b"", "volume.nrrd: sizes"),
+        ({**VOLUME_HEADER, "sizes": "4 4"}, bytes(64), "volume.nrrd: sizes"),
+        ({**VOLUME_HEADER, "dimension": 2}, bytes(64), "volume.nrrd: dimension: must be 3"),
+        ({**VOLUME_HEADER, "type": "block"}, bytes(64), "volume.nrrd: type: unsupported"),
+        ({**VOLUME_HEADER, "type": "int16"}, bytes(128), "volume.nrrd: endian"),
+        ({**VOLUME_HEADER, "space origin": "(1,2)"}, bytes(64), "volume.nrrd: space origin"),
+        ({**VOLUME_HEADER, "sizes": "1e400 4 4"}, bytes(64), "volume.nrrd: sizes"),
+        ({**VOLUME_HEADER, "encoding": "gzip"}, b"\x1f\x8b garbage", "volume.nrrd: cannot read"),
+        ({**VOLUME_HEADER, "encoding": "hex"}, bytes(64), "volume.nrrd: encoding: unsupported"),
+        (VOLUME_HEADER, bytes(63), "volume.nrrd: sizes: say 64 bytes of data"),
+    ],
+)
+def test_bad_nrrd_headers_are_invalid(case_dir, header, payload, expected):
+    with_volume(case_dir, nrrd_bytes(header, payload))
+    expect_invalid(case_dir, expected)
+
+
+def test_nrrd_gzip_bomb_stops_at_the_declared_size(case_dir):
+    import zlib
+
+    bomb = zlib.compressobj(1, zlib.DEFLATED, 31)
+    data = bomb.compress(bytes(64 << 20)) + bomb.flush()  # 64 MiB of zeros in ~64 kB
+    with_volume(case_dir, nrrd_bytes({**VOLUME_HEADER, "encoding": "gzip"}, data))
+    expect_invalid(case_dir, "volume.nrrd: sizes: the data decompress to more than 64 bytes")
+
+
+@pytest.mark.timeout(20)
+def test_nrrd_data_file_cannot_leave_the_case(case_dir, tmp_path):
+    secret = tmp_path / "secret.raw"
+    secret.write_bytes(bytes(range(64)))
+    fifo = case_dir / "fifo.raw"
+    os.mkfifo(fifo)  # opening it for reading would block for ever
+    (case_dir / "link.raw").symlink_to(secret)
+    for target, expected in [
+        (str(secret), "volume.nhdr: data file: must be a relative path"),
+        ("../secret.raw", "volume.nhdr: data file: must be a relative path"),
+        ("/dev/zero", "volume.nhdr: data file: must be a relative path"),
+        ("fifo.raw", "fifo.raw: is not a regular file"),
+        ("link.raw", "link.raw: is a symbolic link"),
+        ("missing.raw", "missing.raw: not found in the case"),
+        ("LIST", "volume.nhdr: data file: only one data file"),
+    ]:
+        header = nrrd_bytes({**VOLUME_HEADER, "data file": target})[:-1]  # detached: no blank line
+        with_volume(case_dir, header, "volume.nhdr")
+        expect_invalid(case_dir, expected)
+    # a detached data file inside the case is fine
+    (case_dir / "ok.raw").write_bytes(bytes(64))
+    with_volume(case_dir, nrrd_bytes({**VOLUME_HEADER, "data file": "ok.raw"})[:-1], "volume.nhdr")
+    assert load_case(case_dir).volume.shape == (4, 4, 4)
+
+
+@pytest.mark.timeout(20)
+def test_symlinks_and_special_files_in_a_case_are_not_followed(case_dir, tmp_path):
+    secret = tmp_path / "secret.md"
+    secret.write_text("root:x:0:0:secret")
+    (case_dir / "teaching" / "anatomy.md").unlink()
+    (case_dir / "teaching" / "anatomy.md").symlink_to(secret)
+    text = expect_invalid(case_dir, "teaching.anatomy: file 'teaching/anatomy.md' is a symbolic")
+    assert "secret" not in text
+    (case_dir / "teaching" / "anatomy.md").unlink()
+    os.mkfifo(case_dir / "teaching" / "anatomy.md")
+    expect_invalid(case_dir, "teaching/anatomy.md' is not a regular file")
+    # a symlinked folder on the way is refused too
+    (case_dir / "teaching" / "anatomy.md").unlink()
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "anatomy.md").write_text("# elsewhere")
+    (case_dir / "t2").symlink_to(tmp_path / "elsewhere")
+    _edit(case_dir, lambda m: m["teaching"].update(anatomy="t2/anatomy.md"))
+    expect_invalid(case_dir, "is a symbolic link or not a folder")
+    # case.json itself
+    shutil.copy(case_dir / "case.json", tmp_path / "manifest.json")
+    (case_dir / "case.json").unlink()
+    (case_dir / "case.json").symlink_to(tmp_path / "manifest.json")
+    expect_invalid(case_dir, "case.json: is a symbolic link")
+
+
+@pytest.mark.timeout(20)
+def test_bad_archives_are_invalid(case_dir, tmp_path, monkeypatch):
+    import io
+    import struct
+    import tarfile
+    import zipfile
+
+    import husp.cases.files as files
+
+    good = pack_case(case_dir, tmp_path / "good.zip")
+    assert load_case(good).id == "tiny"
+    # truncated
+    (tmp_path / "cut.zip").write_bytes(good.read_bytes()[:5000])
+    expect_invalid(tmp_path / "cut.zip", "cut.zip")
+    # a member whose declared size is over the limit (a zip bomb): refused before reading
+    blob = bytearray(good.read_bytes())
+    cd = blob.rfind(b"PK\x01\x02")  # last central directory entry: patch its size
+    struct.pack_into("<I", blob, cd + 24, 0xFFFFFFF0)
+    (tmp_path / "bomb.zip").write_bytes(bytes(blob))
+    monkeypatch.setattr(files, "MAX_ARCHIVE_BYTES", 1 << 30)
+    expect_invalid(tmp_path / "bomb.zip", "bomb.zip: more than 1073741824 bytes uncompressed")
+    monkeypatch.undo()
+    # too many members
+    monkeypatch.setattr(files, "MAX_ARCHIVE_MEMBERS", 20)
+    with zipfile.ZipFile(tmp_path / "many.zip", "w") as z:
+        for i in range(21):
+            z.writestr(f"f{i}", "")
+    expect_invalid(tmp_path / "many.zip", "many.zip: more than 20 members")
+    monkeypatch.undo()
+    # a symbolic link member, an unsafe path, an encrypted member
+    with zipfile.ZipFile(tmp_path / "link.zip", "w") as z:
+        info = zipfile.ZipInfo("case.json")
+        info.create_system = 3
+        info.external_attr = (0o120777) << 16
+        z.writestr(info, "/etc/passwd")
+    expect_invalid(tmp_path / "link.zip", "link.zip: case.json: archives may hold only files")
+    with zipfile.ZipFile(tmp_path / "evil.zip", "w") as z:
+        z.writestr("../case.json", "{}")
+    expect_invalid(tmp_path / "evil.zip", "evil.zip: ../case.json: unsafe path")
+    blob = bytearray(good.read_bytes())
+    for sig in (b"PK\x03\x04", b"PK\x01\x02"):  # set the 'encrypted' flag everywhere
+        at = blob.find(sig)
+        while at >= 0:
+            off = 6 if sig == b"PK\x03\x04" else 8
+            blob[at + off] |= 1
+            at = blob.find(sig, at + 4)
+    (tmp_path / "locked.zip").write_bytes(bytes(blob))
+    expect_invalid(tmp_path / "locked.zip", "encrypted members are not supported")
+    # tar: a link member, a tar bomb (a member larger than the limit), truncated
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w:gz") as t:
+        info = tarfile.TarInfo("case.json")
+        info.type, info.linkname = tarfile.SYMTYPE, "/etc/passwd"
+        t.addfile(info)
+    (tmp_path / "link.tar.gz").write_bytes(buf.getvalue())
+    expect_invalid(tmp_path / "link.tar.gz", "link.tar.gz: case.json: archives may hold only")
+    monkeypatch.setattr(files, "MAX_ARCHIVE_BYTES", 1 << 20)
+    buf = io.BytesIO()
+    with tarfile.open(fileobj=buf, mode="w:gz") as t:
+        info = tarfile.TarInfo("big")
+        info.size = 4 << 20
+        t.addfile(info, io.BytesIO(bytes(info.size)))
+    (tmp_path / "bomb.tgz").write_bytes(buf.getvalue())
+    expect_invalid(tmp_path / "bomb.tgz", "bomb.tgz: more than 1048576 bytes uncompressed")
+    monkeypatch.undo()
+    shutil.make_archive(str(tmp_path / "t"), "gztar", case_dir.parent, "tiny")
+    (tmp_path / "cut.tar.gz").write_bytes((tmp_path / "t.tar.gz").read_bytes()[:3000])
+    expect_invalid(tmp_path / "cut.tar.gz", "cut.tar.gz")
+    # not an archive at all, a FIFO, a missing path
+    (tmp_path / "notes.zip").write_text("hello")
+    expect_invalid(tmp_path / "notes.zip", "notes.zip: not a case directory")
+    os.mkfifo(tmp_path / "pipe.zip")
+    expect_invalid(tmp_path / "pipe.zip", "pipe.zip: not a case directory")
+
+
+def test_case_check_says_invalid_for_bad_input(case_dir, capsys):
+    (case_dir / "case.json").write_text("[" * 50000)
+    assert main(["case", "check", str(case_dir)]) == 1
+    err = capsys.readouterr().err
+    assert "INVALID: case.json: not valid JSON: nested too deeply" in err
+    assert "Traceback" not in err

@@ -21,6 +21,7 @@ from pathlib import Path
 from aiohttp import WSMsgType, web
 
 from husp import REPO_ROOT
+from husp.cases.errors import CaseError
 from husp.server.frames import encode_frame
 from husp.server.library import CaseLibrary
 from husp.server.pose import Pose, PoseSlot
@@ -32,11 +33,13 @@ PROTOCOL_VERSION = 1
 ACK_TIMEOUT_S = 0.25  # a page that stops acknowledging (hidden tab) still gets 4 frames/s
 MAX_MESSAGE_BYTES = 64 * 1024
 STATUS_PERIOD_S = 0.5
+LIBRARY_POLL_S = 1.0  # how often the case library folder is looked at for changes
 LATENCY_KEEP = 20000
 
 HUB = web.AppKey("hub", object)
 WEB_DIR = web.AppKey("web_dir", Path)
 STATUS_TASK = web.AppKey("status_task", asyncio.Task)
+LIBRARY_TASK = web.AppKey("library_task", asyncio.Task)
 CHECK_HOST = web.AppKey("check_host", bool)
 
 DEFAULT_WEB_DIR = REPO_ROOT / "web" / "dist"
@@ -286,7 +289,10 @@ class Client:
         elif not isinstance(case_id, str) or case_id not in self.hub.library.ids():
             raise MessageError(f"no case {case_id!r}")
         else:
-            self.hub.library.get(case_id)  # load now, so errors come back here
+            try:  # load now (in a worker thread), so errors come back here
+                await self.hub.library.open(case_id)
+            except (KeyError, CaseError) as e:
+                raise MessageError(f"case {case_id!r} is unusable: {e}") from None
             self.case_id = case_id
         self.dirty = True
         self.acked.set()
@@ -407,6 +413,37 @@ async def ws_handler(request: web.Request) -> web.StreamResponse:
     return ws
 
 
+async def library_watch(app: web.Application) -> None:
+    """Poll the case library folder: a case added, changed or removed reaches every page
+    as a `cases` message, without a restart."""
+    hub: Hub = app[HUB]
+    loop = asyncio.get_running_loop()
+    while True:
+        await asyncio.sleep(LIBRARY_POLL_S)
+        try:
+            changed = await loop.run_in_executor(None, hub.library.scan)
+        except Exception:  # a scan failing must not end the watch
+            log.exception("scanning the case library failed")
+            continue
+        if changed:
+            await library_changed(hub)
+
+
+async def library_changed(hub: Hub) -> None:
+    """Pages showing a case that is gone (or now unusable) are deselected (`case` with
+    id null: poses only from now on); every page gets the new list; pages showing a case
+    that changed get a frame of its new version."""
+    usable = set(hub.library.ids())
+    for c in list(hub.clients):
+        if c.case_id is not None and c.case_id not in usable:
+            c.case_id = None
+            await c.send_json({"type": "case", "id": None})
+        c.dirty = True
+        c.acked.set()
+    hub._render_cache = {}  # a changed case must not be answered from the old one's frame
+    await broadcast(hub, {"type": "cases", "cases": hub.library.summaries()})
+
+
 async def status_loop(app: web.Application) -> None:
     hub: Hub = app[HUB]
     while True:
@@ -454,31 +491,32 @@ async def api_cases(request: web.Request) -> web.Response:
     return web.json_response({"cases": request.app[HUB].library.summaries()})
 
 
-def _case(request: web.Request):
+async def _case(request: web.Request):
+    """The case of the URL, loaded off the event loop: 404 for an unknown id, 422 with the
+    loader's message for a case that cannot be loaded."""
     hub: Hub = request.app[HUB]
     case_id = request.match_info["case"]
-    if case_id not in hub.library.ids():
-        raise web.HTTPNotFound(text=f"no case {case_id!r}")
     try:
-        return hub.library.get(case_id)
-    except Exception as e:
-        log.exception("case %s failed to load", case_id)
-        raise web.HTTPInternalServerError(text=f"case {case_id} failed to load: {e}") from None
+        return await hub.library.open(case_id)
+    except KeyError:
+        raise web.HTTPNotFound(text=f"no case {case_id!r}") from None
+    except CaseError as e:
+        raise web.HTTPUnprocessableEntity(text=f"case {case_id} is unusable: {e}") from None
 
 
 async def api_case(request: web.Request) -> web.Response:
-    return web.json_response(_case(request).describe())
+    return web.json_response((await _case(request)).describe())
 
 
 async def api_anatomy(request: web.Request) -> web.Response:
-    case = _case(request)
+    case = await _case(request)
     loop = asyncio.get_running_loop()
     index = await loop.run_in_executor(None, case.anatomy_index)
     return web.json_response(index)
 
 
 async def api_anatomy_mesh(request: web.Request) -> web.Response:
-    case = _case(request)
+    case = await _case(request)
     name = request.match_info["name"]
     loop = asyncio.get_running_loop()
     data = await loop.run_in_executor(None, case.anatomy_mesh, name)
@@ -488,7 +526,7 @@ async def api_anatomy_mesh(request: web.Request) -> web.Response:
 
 
 async def api_case_file(request: web.Request) -> web.StreamResponse:
-    case = _case(request)
+    case = await _case(request)
     path = safe_join(case.root, request.match_info["path"])
     if path is None:
         raise web.HTTPForbidden(text="path outside the case folder")
@@ -558,9 +596,11 @@ def make_app(
     async def on_startup(app: web.Application) -> None:
         await hub.start()
         app[STATUS_TASK] = asyncio.create_task(status_loop(app))
+        app[LIBRARY_TASK] = asyncio.create_task(library_watch(app))
 
     async def on_cleanup(app: web.Application) -> None:
         app[STATUS_TASK].cancel()
+        app[LIBRARY_TASK].cancel()
         for c in list(hub.clients):
             await c.ws.close()
         await hub.stop()

@@ -6,12 +6,18 @@ PAD frame P (mm; x forward, y right, z into the skin; docs/case-format.md §2), 
 only needs to know where the pad lies on the body (web/src/views/anchors.ts).
 """
 
+import asyncio
 import logging
+import os
+import stat
 import struct
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from husp.cases.errors import CaseError
 
 log = logging.getLogger("husp.server.library")
 
@@ -261,56 +267,253 @@ def _wrap(a: float) -> float:
     return (a + 180.0) % 360.0 - 180.0
 
 
+ARCHIVE_SUFFIXES = (".zip", ".tar", ".tar.gz", ".tgz", ".tar.bz2", ".tar.xz")
+FINGERPRINT_MAX_FILES = 1000  # files of a case folder looked at for a change
+
+
+@dataclass
+class _Entry:
+    """One case of the library folder: a folder or an archive, usable or not."""
+
+    name: str  # the file or folder name in the library
+    path: Path
+    fingerprint: tuple
+    case_id: str | None = None  # when usable
+    summary: dict | None = None
+    error: str | None = None  # the loader's message when unusable
+
+    def listing(self) -> dict:
+        if self.error is not None:
+            return {"id": self.name, "title": self.name, "targets": 0, "error": self.error}
+        return self.summary
+
+
 class CaseLibrary:
-    """The cases under one folder (each a sub-folder or archive with a case.json)."""
+    """The cases under one folder: each a sub-folder with a case.json, or an archive of one
+    (.zip, .tar, .tar.gz, ...). Names starting with '.' are skipped (save_case writes into
+    a hidden folder first).
+
+    `scan()` validates each new or changed case's manifest (load_manifest: cheap, no image
+    data) and lists an unusable one with the loader's message; the cases themselves are
+    loaded on first use, in full (`open()` from the event loop runs that in a worker
+    thread). A loaded case that changes on disk is reloaded by the next scan, and keeps
+    serving until its new version is ready. Thread-safe: scans and loads run in worker
+    threads while the event loop reads the listing.
+    """
 
     def __init__(self, root: Path | None) -> None:
         self.root = Path(root) if root else None
-        self._paths: dict[str, Path] = {}
-        self._loaded: dict[str, LiveCase] = {}
-        self._summaries: dict[str, dict] = {}
+        self._entries: dict[str, _Entry] = {}  # by file or folder name
+        self._by_id: dict[str, str] = {}  # usable case id -> entry name
+        self._dups: dict[str, str] = {}  # entry name -> why its id is refused
+        self._loaded: dict[str, tuple[tuple, LiveCase]] = {}  # id -> (fingerprint, case)
         self._lock = threading.Lock()
-        self.errors: dict[str, str] = {}
+        self._load_locks: dict[str, threading.Lock] = {}
+        self._pending_change = False
         self.scan()
 
-    def scan(self) -> None:
-        self._paths.clear()
-        if self.root is None or not self.root.is_dir():
-            return
-        import json
-
-        for p in sorted(self.root.iterdir()):
-            manifest = p / "case.json"
-            if p.is_dir() and manifest.is_file():
-                try:
-                    m = json.loads(manifest.read_text())
-                    case_id = str(m["id"])
-                except (OSError, ValueError, KeyError, TypeError) as e:
-                    self.errors[p.name] = f"case.json unreadable: {e}"
-                    log.warning("%s: case.json unreadable: %s", p, e)
-                    continue
-                self._paths[case_id] = p
-                self._summaries[case_id] = {
-                    "id": case_id,
-                    "title": str(m.get("title", case_id)),
-                    "body_region": str(m.get("body_region", "")),
-                    "side": str(m.get("side", "")),
-                    "description": str(m.get("description", "")),
-                    "targets": len(m.get("targets", []) or []),
-                }
+    # --- the listing ----------------------------------------------------------------
 
     def ids(self) -> list[str]:
-        return list(self._paths)
+        """The usable cases' ids."""
+        with self._lock:
+            return list(self._by_id)
 
     def summaries(self) -> list[dict]:
-        return [self._summaries[i] for i in self._paths]
+        """Every case, in name order: usable ones as {id, title, body_region, side,
+        description, targets}, unusable ones as {id, title, targets: 0, error}."""
+        with self._lock:
+            return [self._listing(e) for _, e in sorted(self._entries.items())]
+
+    def _listing(self, e: _Entry) -> dict:
+        if e.name in self._dups:
+            return {"id": e.name, "title": e.name, "targets": 0, "error": self._dups[e.name]}
+        return e.listing()
+
+    @property
+    def errors(self) -> dict[str, str]:
+        with self._lock:
+            out = {n: e.error for n, e in self._entries.items() if e.error is not None}
+            return {**out, **self._dups}
+
+    def _candidates(self) -> dict[str, Path]:
+        if self.root is None or not self.root.is_dir():
+            return {}
+        out = {}
+        try:
+            it = list(os.scandir(self.root))
+        except OSError as e:
+            log.warning("case library %s unreadable: %s", self.root, e)
+            return {}
+        for d in it:
+            if d.name.startswith("."):
+                continue
+            try:
+                if d.is_dir():
+                    if os.path.lexists(os.path.join(d.path, "case.json")):
+                        out[d.name] = Path(d.path)
+                elif d.name.lower().endswith(ARCHIVE_SUFFIXES):
+                    out[d.name] = Path(d.path)  # even if not a regular file: listed as unusable
+            except OSError:
+                continue
+        return out
+
+    @staticmethod
+    def _fingerprint(path: Path) -> tuple:
+        """What changes when the case does: size and mtime of the archive, or of every file
+        of the folder (symbolic links not followed)."""
+        try:
+            st = os.stat(path)
+        except OSError:
+            return ("gone",)
+        if not stat.S_ISDIR(st.st_mode):
+            return (st.st_ino, st.st_size, st.st_mtime_ns)
+        seen = []
+        for top, dirs, files in os.walk(path, followlinks=False):
+            dirs.sort()
+            for name in sorted(files) + dirs:
+                try:
+                    s = os.lstat(os.path.join(top, name))
+                except OSError:
+                    continue
+                seen.append((top, name, s.st_ino, s.st_size, s.st_mtime_ns))
+                if len(seen) >= FINGERPRINT_MAX_FILES:
+                    return tuple(seen)
+        return tuple(seen)
+
+    def scan(self) -> bool:
+        """Look at the folder again: list new cases, re-check changed ones (reloading
+        those that are loaded), drop removed ones. Returns whether the listing (or a
+        loaded case) changed since the last scan. Blocking: run it in a worker thread."""
+        from husp.cases.format import load_manifest
+
+        found = self._candidates()
+        with self._lock:
+            old = dict(self._entries)
+        entries: dict[str, _Entry] = {}
+        changed = set(old) != set(found)
+        for name, path in found.items():
+            fp = self._fingerprint(path)
+            prev = old.get(name)
+            if prev is not None and prev.fingerprint == fp and prev.path == path:
+                entries[name] = prev
+                continue
+            changed = True
+            entry = _Entry(name, path, fp)
+            try:
+                case = load_manifest(path)
+            except CaseError as e:
+                entry.error = str(e)
+            except Exception as e:  # a loader bug must not take the library down
+                log.exception("case %s failed to load", path)
+                entry.error = f"failed to load: {e}"
+            else:
+                entry.case_id = case.id
+                entry.summary = {
+                    "id": case.id,
+                    "title": case.title,
+                    "body_region": case.body_region,
+                    "side": case.side,
+                    "description": case.description,
+                    "targets": len(case.targets),
+                }
+            if entry.error:
+                log.warning("case %s is unusable: %s", path, entry.error)
+            entries[name] = entry
+        by_id: dict[str, str] = {}
+        dups: dict[str, str] = {}
+        for name, e in sorted(entries.items()):
+            if e.case_id is None:
+                continue
+            if e.case_id in by_id:  # the first in name order keeps the id
+                dups[name] = f"{name}: id: {e.case_id!r} is already the id of {by_id[e.case_id]}"
+                continue
+            by_id[e.case_id] = name
+        changed = changed or dups != self._dups
+        with self._lock:
+            self._entries, self._by_id, self._dups = entries, by_id, dups
+            stale = [
+                cid
+                for cid, (fp, _) in self._loaded.items()
+                if cid not in by_id or entries[by_id[cid]].fingerprint != fp
+            ]
+            for cid in stale:
+                if cid not in by_id:
+                    del self._loaded[cid]
+        for cid in stale:  # changed on disk: the old version serves until the new is loaded
+            if cid in by_id:
+                try:
+                    self._load(cid)
+                except (CaseError, KeyError):
+                    pass
+        with self._lock:
+            changed = changed or bool(stale) or self._pending_change
+            self._pending_change = False
+        return changed
+
+    # --- loading ----------------------------------------------------------------------
+
+    async def open(self, case_id: str) -> LiveCase:
+        """The loaded case, loading it in a worker thread when needed (the event loop
+        keeps serving other pages meanwhile). KeyError for an unknown id, CaseError for a
+        case that cannot be loaded (it is then listed with that message)."""
+        with self._lock:
+            hit = self._loaded.get(case_id)
+            if hit is not None and case_id in self._by_id:
+                name = self._by_id[case_id]
+                if self._entries[name].fingerprint == hit[0]:
+                    return hit[1]
+        return await asyncio.get_running_loop().run_in_executor(None, self._load, case_id)
 
     def get(self, case_id: str) -> LiveCase:
+        """The loaded case (blocking while it loads: from the event loop, `await open()`
+        first). A case that changed on disk is the old version until the new one is loaded."""
         with self._lock:
-            live = self._loaded.get(case_id)
-            if live is None:
-                from husp.cases import load_case
+            hit = self._loaded.get(case_id)
+        if hit is not None:
+            return hit[1]
+        return self._load(case_id)
 
-                live = LiveCase(load_case(self._paths[case_id]))
-                self._loaded[case_id] = live
+    def _load(self, case_id: str) -> LiveCase:
+        from husp.cases import load_case
+
+        with self._lock:
+            lock = self._load_locks.setdefault(case_id, threading.Lock())
+        with lock:  # one load of a case at a time; the others wait for it
+            with self._lock:
+                name = self._by_id.get(case_id)
+                if name is None:
+                    raise KeyError(case_id)
+                entry = self._entries[name]
+                hit = self._loaded.get(case_id)
+                if hit is not None and hit[0] == entry.fingerprint:
+                    return hit[1]
+            try:
+                case = load_case(entry.path)
+                if case.id != case_id:
+                    raise CaseError(entry.name, "id", f"changed to {case.id!r} while loading")
+                live = LiveCase(case)
+            except CaseError as e:
+                self._unusable(entry, str(e))
+                raise
+            except Exception as e:  # an engine bug with one case must not reach the caller
+                log.exception("case %s failed to load", entry.path)
+                self._unusable(entry, f"failed to load: {e}")
+                raise CaseError(entry.name, None, f"failed to load: {e}") from e
+            with self._lock:
+                if self._entries.get(name) is entry:
+                    self._loaded[case_id] = (entry.fingerprint, live)
+            log.info("case %s loaded from %s", case_id, entry.path)
             return live
+
+    def _unusable(self, entry: _Entry, message: str) -> None:
+        """A case whose full load failed: listed with the message until it changes."""
+        log.warning("case %s is unusable: %s", entry.path, message)
+        bad = _Entry(entry.name, entry.path, entry.fingerprint, error=message)
+        with self._lock:
+            if self._entries.get(entry.name) is entry:
+                self._entries[entry.name] = bad
+                if self._by_id.get(entry.case_id) == entry.name:
+                    del self._by_id[entry.case_id]
+                self._loaded.pop(entry.case_id, None)
+                self._pending_change = True
