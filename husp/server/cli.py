@@ -99,6 +99,8 @@ def run_server(
     url = f"http://{host}:{port}/"
     n = len(library.ids())
     print(f"HUSP server: {n} case{'s' if n != 1 else ''} from {cases}; probe: {probe}")
+    for name, message in sorted(library.errors.items()):  # listed in the page as unusable
+        print(f"  unusable case {name}: {message}", file=sys.stderr)
     print(banner or f"Open {url} in your browser.", flush=True)
     web.run_app(app, host=host, port=port, print=None, handle_signals=True)
     return 0
