@@ -370,7 +370,16 @@ def test_bad_archives_are_invalid(case_dir, tmp_path, monkeypatch):
     assert load_case(good).id == "tiny"
     # truncated
     (tmp_path / "cut.zip").write_bytes(good.read_bytes()[:5000])
-    expect_invalid(tmp_path / "cut.zip", "cut.zip")
+    expect_invalid(tmp_path / "cut.zip", "cut.zip: corrupt archive: a truncated .zip")
+    # case.json in the one top-level folder, with a file and __MACOSX beside it
+    import zipfile as zf
+
+    with zf.ZipFile(good) as src, zf.ZipFile(tmp_path / "nested.zip", "w") as z:
+        for n in src.namelist():
+            z.writestr("tiny/" + n, src.read(n))
+        z.writestr("README.txt", "a case")
+        z.writestr("__MACOSX/tiny/._case.json", "")
+    assert load_case(tmp_path / "nested.zip").id == "tiny"
     # a member whose declared size is over the limit (a zip bomb): refused before reading
     blob = bytearray(good.read_bytes())
     cd = blob.rfind(b"PK\x01\x02")  # last central directory entry: patch its size
@@ -432,9 +441,28 @@ def test_bad_archives_are_invalid(case_dir, tmp_path, monkeypatch):
     expect_invalid(tmp_path / "pipe.zip", "pipe.zip: not a case directory")
 
 
-def test_case_check_says_invalid_for_bad_input(case_dir, capsys):
+@pytest.mark.timeout(20)
+def test_case_check_says_invalid_for_bad_input(case_dir, tmp_path, capsys):
+    # H2: a volume whose header skips 99999999999 lines, in a small zip: hung before
+    vol = case_dir / "volume.nrrd"
+    head, sep, body = vol.read_bytes().partition(b"\n\n")
+    vol.write_bytes(head + b"\nline skip: 99999999999" + sep + body)
+    pack = tmp_path / "lineskip.zip"
+    import zipfile
+
+    with zipfile.ZipFile(pack, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(case_dir.rglob("*")):
+            if p.is_file():
+                z.write(p, p.relative_to(case_dir).as_posix())
+    assert main(["case", "check", str(pack)]) == 1
+    err = capsys.readouterr().err
+    assert "INVALID: volume.nrrd: line skip: skips past the end of volume.nrrd" in err
     (case_dir / "case.json").write_text("[" * 50000)
     assert main(["case", "check", str(case_dir)]) == 1
     err = capsys.readouterr().err
     assert "INVALID: case.json: not valid JSON: nested too deeply" in err
-    assert "Traceback" not in err
+    # a title that cannot be printed (a lone surrogate) is refused, not a crash
+    save_case(tiny_case(), case_dir, overwrite=True)
+    _edit(case_dir, lambda m: m.update(title="\ud800"))
+    assert main(["case", "check", str(case_dir)]) == 1
+    assert "INVALID: case.json: title: must be text" in capsys.readouterr().err

@@ -221,7 +221,9 @@ class _Members(CaseFiles):
         if MANIFEST in files:
             self.prefix = ""
             return
-        tops = {n.split("/")[0] for n in (*files, *dirs)} - {"__MACOSX"}
+        # the one top-level folder (files beside it are ignored, as is a Mac's __MACOSX)
+        tops = {n.split("/")[0] for n in (*files, *dirs) if "/" in n or n in dirs}
+        tops -= {"__MACOSX"}
         if len(tops) == 1:
             top = tops.pop()
             if f"{top}/{MANIFEST}" in files:
@@ -409,6 +411,9 @@ def open_case_files(path: Path) -> CaseFiles:
             return TarFiles(fobj, name)
         except CaseError as e:
             if "corrupt archive" in e.message and not _looks_like_tar(fobj):
+                fobj.seek(0)
+                if fobj.read(4) == b"PK\x03\x04":
+                    raise CaseError(name, None, "corrupt archive: a truncated .zip") from None
                 raise CaseError(name, None, "not a case directory, .zip or .tar archive") from None
             raise
     except BaseException:

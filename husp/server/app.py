@@ -438,8 +438,7 @@ async def library_changed(hub: Hub) -> None:
         if c.case_id is not None and c.case_id not in usable:
             c.case_id = None
             await c.send_json({"type": "case", "id": None})
-        c.dirty = True
-        c.acked.set()
+        c.dirty = True  # the next frame (flow control as ever) comes from the new version
     hub._render_cache = {}  # a changed case must not be answered from the old one's frame
     await broadcast(hub, {"type": "cases", "cases": hub.library.summaries()})
 
