@@ -366,8 +366,13 @@ def test_bad_archives_are_invalid(case_dir, tmp_path, monkeypatch):
 
     import husp.cases.files as files
 
+    secret = tmp_path / "secret.txt"
+    secret.write_text("top secret")
+    (case_dir / "notes.txt").symlink_to(secret)  # not named by the manifest: not packed
     good = pack_case(case_dir, tmp_path / "good.zip")
     assert load_case(good).id == "tiny"
+    assert b"top secret" not in good.read_bytes()
+    (case_dir / "notes.txt").unlink()
     # truncated
     (tmp_path / "cut.zip").write_bytes(good.read_bytes()[:5000])
     expect_invalid(tmp_path / "cut.zip", "cut.zip: corrupt archive: a truncated .zip")

@@ -859,8 +859,11 @@ def pack_case(case_dir: str | Path, archive: str | Path) -> Path:
     load_case(case_dir)
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as z:
-        for p in sorted(case_dir.rglob("*")):
-            if p.is_file():
-                z.write(p, p.relative_to(case_dir).as_posix())
+        for top, dirs, names in os.walk(case_dir):  # symbolic links are not packed
+            dirs[:] = sorted(d for d in dirs if not os.path.islink(os.path.join(top, d)))
+            for n in sorted(names):
+                p = Path(top, n)
+                if not p.is_symlink() and p.is_file():
+                    z.write(p, p.relative_to(case_dir).as_posix())
     archive.write_bytes(buf.getvalue())
     return archive
