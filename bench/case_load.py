@@ -4,8 +4,9 @@ Runs the real server (`husp serve --probe none`) on a loopback port with a case 
 keeps a WebSocket pinging it every 5 ms (the loop answers each `ping` with a `pong`), and
 opens each case the way the page does: `GET /api/cases/ID` (the case is loaded), then its
 anatomy index and meshes (marching cubes), then `select_case`. Printed per case: how long
-opening took, and the longest ping round trip while it did — the worst stall another page
-would see. `--python` runs another checkout's server (e.g. before a change).
+loading the case and building its meshes took, and the longest ping round trip meanwhile
+— the worst stall another page would see. `--python` runs another checkout's server (e.g. before
+a change).
 
     husp bench case_load [--cases DIR] [--python PYTHON]
 """
@@ -60,6 +61,7 @@ async def measure(url: str, ids: list[str]) -> list[tuple[str, float, float, flo
             t0 = time.perf_counter()
             async with s.get(f"{url}/api/cases/{cid}") as r:
                 await r.read()
+            tm = time.perf_counter()
             async with s.get(f"{url}/api/cases/{cid}/anatomy") as r:
                 index = await r.json() if r.status == 200 else {"meshes": []}
             for m in index["meshes"]:
@@ -67,8 +69,11 @@ async def measure(url: str, ids: list[str]) -> list[tuple[str, float, float, flo
                     await r.read()
             t1 = time.perf_counter()
             await asyncio.sleep(0.05)
-            worst = max((r for t, r in rtts if t0 - 0.05 <= t <= t1), default=float("nan"))
-            out.append((cid, (t1 - t0) * 1e3, worst, idle))
+
+            def worst(a, b):
+                return max((r for t, r in rtts if a - 0.05 <= t <= b), default=float("nan"))
+
+            out.append((cid, (tm - t0) * 1e3, worst(t0, tm), (t1 - tm) * 1e3, worst(tm, t1), idle))
         stop.set()
         await task
     return out
@@ -87,6 +92,7 @@ def main(argv=None) -> int:
     port = free_port()
     cmd = [
         args.python,
+        "-P",  # not the current folder's husp: the one that Python has installed
         "-c",
         "import sys; from husp.cli import main; sys.exit(main())",
         "serve",
@@ -107,11 +113,13 @@ def main(argv=None) -> int:
     finally:
         server.terminate()
         server.wait(10)
-    print(f"server: {args.python}; idle ping round trip at most {rows[0][3]:.1f} ms")
-    print("| case | opening (case + meshes) | longest ping round trip meanwhile |")
-    print("| --- | --- | --- |")
-    for cid, dt, worst, _ in rows:
-        print(f"| {cid} | {dt:.0f} ms | {worst:.0f} ms |")
+    print(f"server: {args.python}; idle ping round trip at most {rows[0][-1]:.1f} ms")
+    print(
+        "| case | loading the case | longest ping meanwhile | its meshes | longest ping meanwhile |"
+    )
+    print("| --- | --- | --- | --- | --- |")
+    for cid, dt, worst, dm, worst_m, _ in rows:
+        print(f"| {cid} | {dt:.0f} ms | {worst:.0f} ms | {dm:.0f} ms | {worst_m:.0f} ms |")
     return 0
 
 

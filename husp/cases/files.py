@@ -47,6 +47,42 @@ ARCHIVE_ERRORS = (
 )
 
 
+STEP = 1 << 20  # decompress and copy in pieces this large: the GIL is free between them
+
+
+def inflate(dec, src, limit: int) -> bytes:
+    """Decompress `src` with `dec` (a zlib decompressobj or a BZ2Decompressor): at most
+    `limit` bytes, however much more the data would give (a bomb stops there). In pieces of
+    1 MiB, so a case loading in a worker thread does not hold the event loop up."""
+    src = memoryview(src)
+    pieces, total, pos = [], 0, 0
+    is_bz2 = isinstance(dec, bz2.BZ2Decompressor)
+    while total < limit and not dec.eof:
+        # zlib hands back the input it did not use; bz2 keeps it and says if it needs more
+        data = b"" if is_bz2 else dec.unconsumed_tail
+        if not data and (not is_bz2 or dec.needs_input):
+            if pos >= len(src):
+                break
+            data = src[pos : pos + STEP]
+            pos += len(data)
+        out = dec.decompress(data, min(STEP, limit - total))
+        pieces.append(out)
+        total += len(out)
+    return b"".join(pieces)
+
+
+def read_chunked(f, size: int) -> bytes:
+    """Up to size + 1 bytes of a (decompressing) file object, read in pieces (see STEP)."""
+    pieces, total = [], 0
+    while total <= size:
+        piece = f.read(min(STEP, size + 1 - total))
+        if not piece:
+            break
+        pieces.append(piece)
+        total += len(piece)
+    return b"".join(pieces)
+
+
 def check_relpath(rel: str) -> str | None:
     """`rel` as a clean relative POSIX path ("a/b"), or None if it may leave the case
     (absolute, `..`, backslashes, NUL, empty)."""
@@ -286,7 +322,7 @@ class ZipFiles(_Members):
     def _read(self, name: str, size: int) -> bytes:
         # zipfile stops at the declared size and checks the CRC: the size bounds the output
         with self.zip.open(self.infos[name]) as f:
-            return f.read(size + 1)
+            return read_chunked(f, size)
 
     def close(self) -> None:
         self.zip.close()
@@ -373,7 +409,7 @@ class TarFiles(_Members):
 
     def _read(self, name: str, size: int) -> bytes:
         f = self.tar.extractfile(self.infos[name])
-        return f.read(size + 1) if f is not None else b""
+        return read_chunked(f, size) if f is not None else b""
 
     def close(self) -> None:
         self.fobj.close()

@@ -27,6 +27,7 @@ from husp.cases.files import (
     MAX_JSON_BYTES,
     MAX_NPZ_MEMBERS,
     MAX_TEXT_BYTES,
+    STEP,
     CaseFiles,
     check_relpath,
     open_case_files,
@@ -625,14 +626,14 @@ def _read_npy(f, size: int, rel: str, key: str) -> np.ndarray:
     nbytes = count * dtype.itemsize
     if nbytes != size - f.tell():
         raise CaseError(rel, key, f"its header says {nbytes} bytes, it holds {size - f.tell()}")
-    buf = bytearray(nbytes)
+    buf = np.empty(nbytes, np.uint8)  # not zeroed: no long hold of the GIL
     view, got = memoryview(buf), 0
-    while got < nbytes:
-        n = f.readinto(view[got:])
+    while got < nbytes:  # in pieces: a worker thread reading it leaves the event loop be
+        n = f.readinto(view[got : got + STEP])
         if not n:
             raise CaseError(rel, key, "truncated")
         got += n
-    return np.frombuffer(buf, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+    return buf.view(dtype).reshape(shape, order="F" if fortran else "C")
 
 
 def _read_frames(files: CaseFiles, rel: str) -> Frames:

@@ -18,7 +18,7 @@ import nrrd
 import numpy as np
 
 from husp.cases.errors import CaseError
-from husp.cases.files import MAX_FILE_BYTES, CaseFiles, DirFiles, check_relpath
+from husp.cases.files import MAX_FILE_BYTES, CaseFiles, DirFiles, check_relpath, inflate
 
 NRRD_SPACE = "left-posterior-superior"  # what PLUS's MetaIO "RAI" means; Slicer reads it
 
@@ -204,7 +204,7 @@ def read_nrrd_member(files: CaseFiles, rel: str) -> Volume:
         )
         limit = MAX_FILE_BYTES + 1 if byte_skip == -1 else want + 1
         try:
-            out = dec.decompress(src, limit)
+            out = inflate(dec, src, limit)
         except (zlib.error, OSError, EOFError, ValueError) as e:
             raise CaseError(rel, None, f"cannot read NRRD: corrupt {encoding} data: {e}") from None
         if len(out) >= limit:
