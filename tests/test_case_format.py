@@ -252,6 +252,7 @@ def test_bad_frames_arrays_are_invalid(case_dir, mutate, expected):
 
 
 def test_npz_that_is_not_arrays_is_invalid(case_dir):
+    import struct
     import zipfile
 
     p = case_dir / "frames.npz"
@@ -269,6 +270,14 @@ def test_npz_that_is_not_arrays_is_invalid(case_dir):
     expect_invalid(case_dir, "frames.npz: pixels: its header says 10000000000000 bytes")
     p.write_bytes(b"PK\x03\x04 truncated")
     expect_invalid(case_dir, "frames.npz: cannot read frames archive")
+    # found by the fuzz test: a central directory said to start past where it does, so
+    # zipfile seeks before the start of the file (ValueError: negative seek value)
+    np.savez(p, pixels=np.zeros((1, 2, 2), np.uint8), image_to_recording=np.eye(4)[None])
+    blob = bytearray(p.read_bytes())
+    eocd = blob.rfind(b"PK\x05\x06")
+    struct.pack_into("<I", blob, eocd + 16, struct.unpack_from("<I", blob, eocd + 16)[0] + 256)
+    p.write_bytes(bytes(blob))
+    expect_invalid(case_dir, "frames.npz: cannot read frames archive: negative seek value")
 
 
 @pytest.mark.timeout(20)

@@ -44,6 +44,7 @@ ARCHIVE_ERRORS = (
     OSError,
     NotImplementedError,  # an unknown compression method
     RuntimeError,  # zipfile: an encrypted member (refused before reading, kept as a guard)
+    ValueError,  # zipfile: offsets that point before the start of the file (negative seek)
 )
 
 
