@@ -35,9 +35,15 @@ FUZZ = settings(
 
 
 def _case_files() -> dict[str, bytes]:
-    """A small valid case (with per-frame polygons) as {relative path: bytes}."""
+    """A small valid case with every file of the format (frames, volume, labels, per-frame
+    polygons, fibres, teaching) as {relative path: bytes}."""
+    from husp.cases import Fibres
+
     case = tiny_case()
     case.polygons = {0: {"nerve": [np.array([[1.0, 2.0], [3.0, 4.0], [1.0, 2.0]])]}}
+    d = np.zeros(case.labels.shape + (3,), np.int8)
+    d[case.labels.data == 1] = (127, 0, 0)
+    case.fibres = Fibres(d, case.labels.index_to_recording(), 60.0)
     with tempfile.TemporaryDirectory() as tmp:
         d = save_case(case, Path(tmp) / "c")
         return {p.relative_to(d).as_posix(): p.read_bytes() for p in d.rglob("*") if p.is_file()}
