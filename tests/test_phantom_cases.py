@@ -165,3 +165,18 @@ def test_bundled_flexor_tendon_goes_dark_when_rocked_10_degrees(built):
     a, b = engine.render(pose).pixels, plain.render(pose).pixels
     lab = engine._label_image(engine.plane(pose), engine.width_px, engine.height_px)
     assert np.array_equal(a[lab == fat], b[lab == fat])
+
+
+def test_a_broken_bundled_manifest_is_a_cache_miss(tmp_path):
+    """husp demo checks the bundled cases' manifests for the generator hash: one that is
+    broken (edited, truncated) means rebuild, not a crash that stops the demo."""
+    from husp.phantom import library
+    from husp.phantom.build import _cached
+
+    spec = library.CASES[0]
+    (tmp_path / spec.id).mkdir()
+    for text in ["[1, 2]", "[" * 100000, '{"provenance": 5}', "{", '{"provenance": {}}']:
+        (tmp_path / spec.id / "case.json").write_text(text)
+        assert _cached(tmp_path, spec, "abc") is False
+    (tmp_path / spec.id / "case.json").write_text('{"provenance": {"generator_hash": "abc"}}')
+    assert _cached(tmp_path, spec, "abc") is True

@@ -210,10 +210,12 @@ def build_region(region, specs, out_dir, spacing_mm, ghash, queue=None) -> Regio
 def _cached(out_dir: Path, spec, ghash: str) -> bool:
     manifest = out_dir / spec.id / "case.json"
     try:
-        prov = json.loads(manifest.read_text()).get("provenance", {})
-    except (OSError, ValueError):
+        m = json.loads(manifest.read_text())
+    except (OSError, ValueError, RecursionError):
         return False
-    return prov.get("generator_hash") == ghash
+    # whatever else the file holds (it may have been edited), it is not our build: rebuild
+    prov = m.get("provenance") if isinstance(m, dict) else None
+    return isinstance(prov, dict) and prov.get("generator_hash") == ghash
 
 
 def _work(args):
