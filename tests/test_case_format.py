@@ -268,6 +268,13 @@ def test_npz_that_is_not_arrays_is_invalid(case_dir):
             "pixels.npy", b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr.encode()
         )
     expect_invalid(case_dir, "frames.npz: pixels: its header says 10000000000000 bytes")
+    # found by the fuzz test: a header numpy's tokenizer gives up on (tokenize.TokenError)
+    with zipfile.ZipFile(p, "w") as z:
+        hdr = "{'descr': '|u1', 'fortran_order': False, 'shape': (1, ".ljust(118) + "\n"
+        z.writestr(
+            "pixels.npy", b"\x93NUMPY\x01\x00" + len(hdr).to_bytes(2, "little") + hdr.encode()
+        )
+    expect_invalid(case_dir, "frames.npz: pixels: not a .npy array")
     p.write_bytes(b"PK\x03\x04 truncated")
     expect_invalid(case_dir, "frames.npz: cannot read frames archive")
     # found by the fuzz test: a central directory said to start past where it does, so

@@ -618,7 +618,7 @@ def _read_npy(f, size: int, rel: str, key: str) -> np.ndarray:
             shape, fortran, dtype = fmt.read_array_header_2_0(f)
         else:
             raise CaseError(rel, key, f".npy version {version} is not supported")
-    except (ValueError, TypeError, KeyError, SyntaxError, RecursionError, OverflowError) as e:
+    except Exception as e:  # numpy parses the header with ast and tokenize: many kinds
         raise CaseError(rel, key, f"not a .npy array: {e}") from None
     if dtype.hasobject or dtype.kind not in "biuf" or dtype.fields is not None:
         raise CaseError(rel, key, f"must be a plain numeric array, got {dtype}")

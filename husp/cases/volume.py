@@ -96,8 +96,6 @@ _NRRD_TYPES = {
     "double": "f8",
 }
 NRRD_MAX_HEADER = 1 << 20
-#: pynrrd's header parsers raise these on values that are not what a field holds
-_HEADER_ERRORS = (nrrd.NRRDError, ValueError, TypeError, IndexError, KeyError, OverflowError)
 
 
 def read_nrrd_member(files: CaseFiles, rel: str) -> Volume:
@@ -125,7 +123,7 @@ def read_nrrd_member(files: CaseFiles, rel: str) -> Volume:
         raise CaseError(rel, None, f"cannot read NRRD: header longer than {NRRD_MAX_HEADER} bytes")
     try:
         header = nrrd.read_header(lines)
-    except _HEADER_ERRORS as e:
+    except Exception as e:  # pynrrd's field parsers (regex, shlex, numpy) raise many kinds
         raise CaseError(rel, None, f"cannot read NRRD: {e}") from None
 
     def field(*names, default=None):
