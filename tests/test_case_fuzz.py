@@ -177,8 +177,8 @@ def mutated_case(draw) -> dict[str, bytes]:
                 data = draw(npz_mutation(data))
             else:
                 data = draw(byte_mutation(data))
-        except (ValueError, json.JSONDecodeError, zipfile.BadZipFile, OSError, EOFError):
-            pass  # an earlier mutation made it unreadable to the mutator: keep it as it is
+        except Exception:  # an earlier mutation made it unreadable to the mutator (np.load,
+            pass  # json): keep it as it is
         files[name] = data
     return files
 
