@@ -106,6 +106,8 @@ def run_server(
     url = f"http://{host}:{port}/"
     n = len(library.ids())
     print(f"HUSP server: {n} case{'s' if n != 1 else ''} from {cases}; probe: {probe}")
+    for name, message in sorted(library.errors.items()):  # listed in the page as unusable
+        print(f"  unusable case {name}: {message}", file=sys.stderr)
     print(banner or f"Open {url} in your browser.", flush=True)
     # SIGTERM and SIGINT both end run_app; its clean-up closes the pages' WebSockets
     # (going away), stops the pose source and its child processes.
