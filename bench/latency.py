@@ -26,20 +26,10 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
-CHROMIUM = os.environ.get("HUSP_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--window-size=1440,900",
-]
+# The executable and flags the browser tests use too (web/tests/browser.mjs).
+_FLAGS = json.loads((REPO / "web" / "tests" / "chromium.json").read_text())
+CHROMIUM = os.environ.get("HUSP_CHROMIUM", _FLAGS["executable"])
+CHROMIUM_ARGS = [*_FLAGS["args"], "--window-size=1440,900"]
 
 
 def free_port() -> int:

@@ -1,22 +1,13 @@
 // Launches Debian's Chromium headless through playwright-core (never a downloaded browser).
 import { chromium } from "playwright-core";
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 
-export const CHROMIUM = process.env.HUSP_CHROMIUM ?? "/usr/bin/chromium";
-export const ARGS = [
-  "--headless",
-  "--no-sandbox",
-  "--disable-gpu",
-  "--disable-quic",
-  "--no-first-run",
-  "--disable-background-networking",
-  "--disable-component-update",
-  "--disable-sync",
-  "--use-angle=swiftshader",
-  "--enable-unsafe-swiftshader",
-];
+// The executable and flags live in chromium.json, which bench/latency.py reads too.
+const FLAGS = JSON.parse(readFileSync(new URL("./chromium.json", import.meta.url), "utf8"));
+export const CHROMIUM = process.env.HUSP_CHROMIUM ?? FLAGS.executable;
+export const ARGS = FLAGS.args;
 
 /** A fresh browser context in a throw-away profile; close() removes it. */
 export async function launch({ width = 1440, height = 900 } = {}) {
