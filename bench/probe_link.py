@@ -20,7 +20,8 @@ import numpy as np
 
 from husp.probe import wire
 from husp.probe.link import ProbeLink
-from husp.probe.virtual import VirtualProbe, export_profile
+from husp.probe.virtual import VirtualProbe
+from husp.sim.stream import MIN_RATE_HZ, export_stream
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +41,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     with tempfile.TemporaryDirectory() as tmp:
-        csv = export_profile(args.profile, Path(tmp) / "motion.csv", ideal=args.ideal, seed=1)
+        csv = Path(tmp) / "motion.csv"
+        export_stream(args.profile, MIN_RATE_HZ, csv, ideal=args.ideal, seed=1)
         stream = np.loadtxt(csv, delimiter=",", skiprows=1)
         extra = ("--priority", str(args.priority)) if args.priority else ()
         probe = VirtualProbe(stream=csv, rate_hz=args.rate, mode=args.mode, extra_args=extra)

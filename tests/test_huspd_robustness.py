@@ -20,7 +20,8 @@ import pytest
 
 from husp.paths import in_ci
 from husp.probe import wire
-from husp.probe.virtual import STREAM_HEADER, huspd_path
+from husp.probe.virtual import huspd_path
+from husp.sim.stream import HEADER
 
 STOP_BOUND_S = 3.0  # generous: guards a hang or a spin, not a speed
 RATE_HZ = 50
@@ -44,7 +45,7 @@ SOURCES = {
     "fifo-garbage": "exec cat /dev/urandom",
     "fifo-silent": "exec sleep 60",  # a writer that holds the FIFO open and never writes
     "fifo-endless-line": "yes 1111111111111111 | tr -d '\\n'",  # never a newline
-    "fifo-valid-flood": f"echo {STREAM_HEADER}; exec yes {_VALID_LINE}",
+    "fifo-valid-flood": f"echo {HEADER}; exec yes {_VALID_LINE}",
 }
 
 

@@ -142,14 +142,14 @@ def test_rejected_stream_lines_show_in_the_status(tmp_path):
     # Issue 14.1: while huspd refused every motion line the status stayed green. Now the
     # daemon's STATUS carries STREAM_ERROR and the source says "degraded" with a reason,
     # until a STATUS comes without it.
-    from husp.probe.virtual import STREAM_HEADER
+    from husp.sim.stream import HEADER
 
     good = "{:.3f},0,0,0,0,0,-9.80665,25.483,-0.0089,37.297,0,0,0"
     rows = [good.format(k * 0.01) for k in range(100)]
     rows += ["1.000,0,0,0,0,0,-9.8,25,0,37,oops,0,0"] * 20  # huspd: field 11 not a number
     rows += [good.format(1.0 + k * 0.01) for k in range(2000)]
     motion = tmp_path / "motion.csv"
-    motion.write_text(STREAM_HEADER + "\n" + "\n".join(rows) + "\n")
+    motion.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
 
     async def go():
         src = VirtualProbeSource(PoseSlot(), rate_hz=50.0, motion=str(motion))

@@ -76,14 +76,11 @@ def test_a_subnormal_value_is_written_as_zero():
     # Issue 14.1: a decaying value's residue (4.8e-322) was printed in full; huspd's reader
     # (glibc strtod: ERANGE) refused the line. The reader keeps sensor values as float32:
     # anything below its smallest normal number is written as 0.
-    from husp.probe.virtual import format_stream_line
     from husp.sim.stream import format_line
 
     line = format_line(1.5, (4.9e-324, -4.8e-322, 1e-39), (0, 2.2e-308, -9.8), (20, 0, 1e-5),
                        (1e-320, 0.0, 0.1))  # fmt: skip
     assert line == "1.500000,0,0,0,0,0,-9.8,20,0,1e-05,0.00000,0.00000,5.72958"
-    assert format_stream_line(1.5, (4.9e-324, -4.8e-322, 1e-39), (0, 2.2e-308, -9.8),
-                              (20, 0, 1e-5), (1e-320, 0.0, 0.1)) == line  # fmt: skip
 
 
 def test_live_lines_stamp_a_late_tick_with_its_time_and_do_not_burst():

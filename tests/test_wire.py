@@ -7,14 +7,14 @@ import random
 import pytest
 
 from husp.probe import wire as w
-from husp.probe.wire_vectors import VECTORS_PATH, render, sample_messages
+from wire_vectors import VECTORS_PATH, render, sample_messages
 
 VECTORS = json.loads(VECTORS_PATH.read_text())
 
 
 def test_vectors_file_is_current():
     assert VECTORS_PATH.read_text() == render(), (
-        "firmware/wire/test_vectors.json is stale: run python -m husp.probe.wire_vectors"
+        "firmware/wire/test_vectors.json is stale: run .venv/bin/python tests/wire_vectors.py"
     )
 
 

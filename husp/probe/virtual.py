@@ -26,8 +26,7 @@ from pathlib import Path
 from typing import IO
 
 from husp.paths import firmware_build_dir
-
-STREAM_HEADER = "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg"
+from husp.sim.stream import HEADER, MIN_RATE_HZ, export_stream, format_line
 
 
 def _die_with_parent():
@@ -88,24 +87,6 @@ def check_pty_link(path: str | Path) -> None:
         raise RuntimeError(
             f"--link {p}: a symbolic link to {target}, not to a pseudo-terminal: not replaced"
         )
-
-
-def format_stream_line(t: float, gyr, acc, mag, euler_rad) -> str:
-    """One motion-stream line (the contract's columns; angles in degrees): the simulator's
-    one formatter, husp.sim.stream.format_line."""
-    from husp.sim.stream import format_line  # imported on first use: it takes a second
-
-    return format_line(t, gyr, acc, mag, euler_rad)
-
-
-def export_profile(
-    profile: str, out: Path, ideal: bool = False, seed: int = 0, duration: float | None = None
-) -> Path:
-    """A simulator profile (husp.sim.scenarios) as a motion-stream file at 200 Hz."""
-    from husp.sim.stream import export_stream
-
-    export_stream(profile, 200.0, out, ideal=ideal, seed=seed, duration=duration)
-    return out
 
 
 class VirtualProbe:
@@ -177,9 +158,8 @@ class VirtualProbe:
             check_pty_link(self.pty_link)
         if self.profile:
             self._tmp = tempfile.TemporaryDirectory(prefix="husp-virtual-")
-            self.stream = export_profile(
-                self.profile, Path(self._tmp.name) / "motion.csv", self.ideal, self.seed
-            )
+            self.stream = Path(self._tmp.name) / "motion.csv"
+            export_stream(self.profile, MIN_RATE_HZ, self.stream, self.ideal, self.seed)
         self.process = subprocess.Popen(
             self.command_line(),
             stdin=subprocess.PIPE if self.live else subprocess.DEVNULL,
@@ -201,7 +181,7 @@ class VirtualProbe:
             )
         self.port = line
         if self.live:
-            self.feed(STREAM_HEADER)
+            self.feed(HEADER)
         return self
 
     def feed(self, line: str) -> None:
@@ -216,7 +196,7 @@ class VirtualProbe:
 
     def feed_pose(self, t: float, gyr, acc, mag, euler_rad) -> None:
         """Push one sample: probe-frame gyro rad/s, accel m/s², mag µT, true Euler rad."""
-        self.feed(format_stream_line(t, gyr, acc, mag, euler_rad))
+        self.feed(format_line(t, gyr, acc, mag, euler_rad))
 
     def stop(self, timeout: float = 5.0) -> int | None:
         """SIGTERM, wait (kill after timeout); returns huspd's exit code."""

@@ -90,13 +90,17 @@ def export_stream(
     duration: float | None = None,
 ) -> int:
     """Write the motion stream CSV; returns the number of samples."""
-    t, gyr, acc, mag, eul = stream_arrays(profile, rate_hz, ideal, seed, duration)
+    return write_stream(out, *stream_arrays(profile, rate_hz, ideal, seed, duration))
+
+
+def write_stream(out: Path, t, gyr, acc, mag, euler_rad) -> int:
+    """Write arrays (N,), (N, 3) x 4 as a motion-stream file; returns the number of lines."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="ascii") as f:
         f.write(HEADER + "\n")
         for k in range(len(t)):
-            f.write(format_line(t[k], gyr[k], acc[k], mag[k], eul[k]) + "\n")
+            f.write(format_line(t[k], gyr[k], acc[k], mag[k], euler_rad[k]) + "\n")
     return len(t)
 
 
