@@ -9,7 +9,7 @@ below the skin (skin surface z = 0, beam direction +z). The skin is flat: the pa
 for it.
 
 Dimensions and depths come from docs/phantom.md's sources (the project's MSK reference,
-/work/shared/reference/msk-reference.md, "§2" = its table of adult dimensions, "§1" = the
+../shared/reference/msk-reference.md, "§2" = its table of adult dimensions, "§1" = the
 canonical views); each figure in a region's anatomy.py cites the row it comes from. Figures
 marked [unsourced] are anatomical judgement where the reference has none.
 """

@@ -1,7 +1,7 @@
 """The local Earth fields at the paper's lab in Salamanca, Spain, in the NED frame.
 
 Geomagnetic field: NOAA WMM2025 at epoch 2026.0 for 40.96° N, 5.66° W, ~0.8 km, as computed
-in /work/shared/reference/msk-reference.md §5 (checked there against IGRF-14):
+in ../shared/reference/msk-reference.md §5 (checked there against IGRF-14):
 F = 45 171 nT, H = 25 483 nT, Z (down) = 37 297 nT, inclination 55.66°, declination −0.02°.
 Gravity: the WGS84 normal-gravity (Somigliana) formula at that latitude with the free-air
 correction for the height, ≈ 9.800 m/s².
