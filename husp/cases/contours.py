@@ -21,14 +21,6 @@ class Contour:
     colour: str
     polylines: list[np.ndarray]  # each (K, 2): (column, row) in image pixels
 
-    def as_dict(self) -> dict:
-        return {
-            "structure": self.structure,
-            "kind": self.kind,
-            "colour": self.colour,
-            "polylines": [np.round(p, 2).tolist() for p in self.polylines],
-        }
-
 
 def trace_mask(
     mask: np.ndarray, min_points: int = 3, offset=(0, 0), shape=None

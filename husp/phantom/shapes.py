@@ -5,7 +5,7 @@ x across the limb, y along it (proximal -> distal), z depth below the skin (skin
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import PchipInterpolator
@@ -168,13 +168,6 @@ class Layer:
         u = np.broadcast_to(xs[:, None, None], rho.shape)
         v = zz - top
         return u, v, rho
-
-
-@dataclass
-class Shape:
-    """One or more primitives (union) that make up a structure's geometry."""
-
-    parts: list = field(default_factory=list)
 
 
 def box_of(grid: Grid, prim) -> tuple[slice, slice, slice] | None:

@@ -42,11 +42,6 @@ def fibril_pattern(rng: np.random.Generator, shape, dot_px: float, share: float)
     return f > np.quantile(f, 1.0 - share)
 
 
-def sample_2d(pattern: np.ndarray, iu: np.ndarray, iw: np.ndarray) -> np.ndarray:
-    """pattern[iu, iw] with indices wrapped into range (patterns tile seamlessly enough)."""
-    return pattern[np.mod(iu, pattern.shape[0]), np.mod(iw, pattern.shape[1])]
-
-
 def sample_bilinear(pattern: np.ndarray, fu: np.ndarray, fw: np.ndarray) -> np.ndarray:
     """pattern at fractional indices (fu, fw), bilinear, wrapped: an extruded texture that
     follows a drifting centreline shifts smoothly instead of in one-voxel steps."""

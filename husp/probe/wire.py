@@ -139,11 +139,6 @@ def cobs_decode(data: bytes) -> bytes:
 # ---------------------------------------------------------------- messages
 
 
-def _f32(x: float) -> float:
-    """Round to binary32, as the wire carries it."""
-    return struct.unpack("<f", struct.pack("<f", x))[0]
-
-
 @dataclass
 class Message:
     """Base: every message has a sequence number (set by the sender's Encoder)."""

@@ -18,7 +18,7 @@ MPU-6000/6050/9150 register map §4.3 (DLPF_CFG bandwidth and delay table), AKM 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import signal
@@ -234,9 +234,6 @@ class Mpu9150Model:
         self.config.validate()
         self.site = site
         self.magnetic = tuple(magnetic)
-
-    def with_config(self, **kw) -> Mpu9150Model:
-        return Mpu9150Model(replace(self.config, **kw), self.site, self.magnetic)
 
     def simulate(
         self, motion, rate_hz: float, seed: int = 0, duration: float | None = None

@@ -74,12 +74,6 @@ class RigResult:
 # --- the filter ----------------------------------------------------------------------
 
 
-def rest_variances(s: ImuSamples, t0: float, t1: float) -> dict[str, np.ndarray]:
-    """The paper's method: the variance of each input per axis with the probe at rest."""
-    m = s.window(t0, t1)
-    return {k: np.var(getattr(s, k)[m], axis=0) for k in ("gyr", "acc", "mag")}
-
-
 def filter_params(
     s: ImuSamples,
     rest: tuple[float, float],
