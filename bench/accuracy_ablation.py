@@ -14,6 +14,7 @@ from husp.accuracy import frames, peers, trial_group
 from husp.accuracy.bench_support import add_trial_args, emit_table, load_streams
 from husp.accuracy.improved import FEATURES, default_params, run_improved
 from husp.accuracy.metrics import error_angles, rmse
+from husp.rotations import quat_from_euler_zyx
 
 
 def score(streams, **overrides) -> dict[str, tuple[float, float, float]]:
@@ -24,7 +25,7 @@ def score(streams, **overrides) -> dict[str, tuple[float, float, float]]:
             frames.imu_to_probe(s.gyr), frames.imu_to_probe(s.acc), frames.imu_to_probe(s.mag),
             s.dt, peers.husp_params("improved", s.rate), **overrides,
         )  # fmt: skip
-        q = frames.probe_quat_to_broad(frames.quat_from_euler_zyx(euler))
+        q = frames.probe_quat_to_broad(quat_from_euler_zyx(euler))
         r = rmse(error_angles(q, s.ref), s.movement)
         per.setdefault(trial_group(s.trial), []).append(
             (r.heading_deg, r.inclination_deg, r.total_deg)

@@ -21,6 +21,7 @@ import numpy as np
 from husp.probe import wire
 from husp.probe.link import ProbeLink
 from husp.probe.virtual import VirtualProbe
+from husp.rotations import wrap_rad
 from husp.sim.stream import MIN_RATE_HZ, export_stream
 
 
@@ -86,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         ang = np.unwrap(np.radians(stream[:, 10:13]), axis=0)
         truth = np.stack([np.interp(t, stream[:, 0], ang[:, i]) for i in range(3)], axis=1)
         est = np.array([[m.roll, m.pitch, m.yaw] for m in att])
-        err = np.degrees((est - truth + np.pi) % (2 * np.pi) - np.pi)[t > 1.0]
+        err = np.degrees(wrap_rad(est - truth))[t > 1.0]
         rms = np.sqrt(np.mean(err**2, axis=0))
         print(
             f"attitude error vs truth after 1 s (deg): RMS roll {rms[0]:.2f} pitch "

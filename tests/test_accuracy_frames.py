@@ -7,8 +7,8 @@ from scipy.spatial.transform import Rotation
 
 from husp.accuracy import frames, peers
 from husp.accuracy.metrics import error_angles
-from husp.accuracy.quat import qrotate, quat_from_acc_mag_enu
 from husp.accuracy.resample import Stream
+from husp.rotations import qrotate, quat_from_euler_zyx
 
 G = 9.81
 H_NED = np.array([25.0, 1.0, 38.0])  # µT, a mid-latitude field (dip ≈ 57°)
@@ -17,7 +17,7 @@ EULER = np.radians([20.0, -10.0, 40.0])  # roll, pitch, yaw
 
 def _static_imu_sample():
     """Accelerometer and magnetometer in BROAD's IMU frame for the attitude EULER."""
-    q_b_ned = frames.quat_from_euler_zyx(EULER)[0]
+    q_b_ned = quat_from_euler_zyx(EULER)[0]
     r_nb = Rotation.from_quat(np.r_[q_b_ned[1:], q_b_ned[0]]).as_matrix()
     acc_b = r_nb.T @ np.array([0.0, 0.0, -G])  # the paper: z = -g·x at rest
     mag_b = r_nb.T @ H_NED
@@ -25,7 +25,7 @@ def _static_imu_sample():
 
 
 def test_euler_convention_matches_eq_1_to_4():
-    q = frames.quat_from_euler_zyx(EULER)[0]
+    q = quat_from_euler_zyx(EULER)[0]
     r_nb = Rotation.from_quat(np.r_[q[1:], q[0]]).as_matrix()
     phi, theta, psi = EULER
     rx = np.array([[1, 0, 0], [0, np.cos(phi), np.sin(phi)], [0, -np.sin(phi), np.cos(phi)]])
@@ -44,7 +44,7 @@ def test_probe_estimate_to_broad_frame_on_static_case():
     np.testing.assert_allclose(qrotate(q_i_enu, mag_i), [H_NED[1], H_NED[0], -H_NED[2]], atol=1e-9)
     # BROAD's start (TRIAD from the first sample) gives the same attitude (up to the small
     # east component of H, which TRIAD folds into north: heading off by atan(1/25))
-    e = error_angles(quat_from_acc_mag_enu(acc_i, mag_i)[None], q_i_enu[None])
+    e = error_angles(frames.quat_from_acc_mag_enu(acc_i, mag_i)[None], q_i_enu[None])
     assert np.degrees(e.inclination[0]) < 1e-6
     assert np.degrees(e.heading[0]) == pytest.approx(np.degrees(np.arctan2(1.0, 25.0)), abs=1e-6)
     # and back

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from husp.accuracy.metrics import error_angles, rmse
-from husp.accuracy.quat import qfrom_axis_angle, qmul, qnormalize
+from husp.rotations import qfrom_axis_angle, qmul, qnormalize
 
 
 def _random_quats(n, seed=1):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from husp.accuracy.broad import Trial
-from husp.accuracy.quat import qfrom_axis_angle
 from husp.accuracy.resample import interval_index, make_stream, reference_at
+from husp.rotations import qfrom_axis_angle
 
 NATIVE = 2000.0 / 7.0  # BROAD's 285.714 Hz: 9.52 native samples per 30 Hz interval
 

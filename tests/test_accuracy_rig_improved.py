@@ -26,7 +26,7 @@ def test_improved_holds_noise_lag_and_moves(rig):
 def test_improved_estimates_a_1_dps_yaw_bias_within_005_dps_after_60_s():
     # the sim helper's bias experiment (husp.sim.rig.run_bias_experiment) with the improved
     # variant; its bias is the whole yaw-rate bias x . bias3 + b
-    from husp.sim.angles import wrap
+    from husp.rotations import wrap_rad
     from husp.sim.motion import Static
     from husp.sim.mpu9150 import Mpu9150Config, Mpu9150Model
 
@@ -38,6 +38,6 @@ def test_improved_estimates_a_1_dps_yaw_bias_within_005_dps_after_60_s():
     euler, bias = run_improved(s.gyr, s.acc, s.mag, s.dt, params, return_bias=True)
     k = int(np.searchsorted(s.t, t_eval))
     assert np.degrees(abs(bias[k] - s.gyro_bias[k, 2])) < 0.05
-    err = wrap(euler[:, 2] - s.truth.euler[:, 2])
+    err = wrap_rad(euler[:, 2] - s.truth.euler[:, 2])
     m = (s.t >= 1.0) & (s.t <= t_eval)
     assert np.degrees(np.max(np.abs(err[m]))) < 1.0

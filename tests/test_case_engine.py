@@ -9,9 +9,9 @@ from scipy.spatial.transform import Rotation
 from husp.cases import Case, PadMapping, ProbeGeometry, ProbePose, Structure, Target, Volume
 from husp.cases.contours import trace_mask
 from husp.cases.engine import ImageEngine
-from husp.cases.geometry import euler_zyx_to_matrix, matrix_to_euler_zyx
 from husp.cases.nearest import FrameIndex, pose_distance
 from husp.cases.reslice import reslice
+from husp.rotations import euler_zyx_to_matrix, matrix_to_euler_zyx
 
 
 def test_euler_convention_matches_the_project():

@@ -5,11 +5,11 @@ import pytest
 import SimpleITK as sitk
 
 from husp.cases import Frames, Volume
-from husp.cases.geometry import euler_zyx_to_matrix
 from husp.cases.importers.plus_config import HoleFillingElement
 from husp.cases.importers.plus_sequence import import_plus_sequence
 from husp.cases.reconstruct import ReconstructionOptions, compare_volumes, fill_holes, reconstruct
 from husp.cases.volume import read_volume, write_volume
+from husp.rotations import euler_zyx_to_matrix
 
 PLUS = ("data", "plus")
 

@@ -21,8 +21,8 @@ from husp.paths import in_ci
 from husp.probe import wire
 from husp.probe.link import ProbeLink
 from husp.probe.virtual import VirtualProbe, huspd_path
+from husp.rotations import dcm_nb, wrap_rad
 from husp.sim.earth import SALAMANCA
-from husp.sim.motion import dcm_nb
 from husp.sim.stream import export_stream
 
 G = SALAMANCA.gravity
@@ -41,10 +41,6 @@ def _truth_at(stream: np.ndarray, t: float) -> np.ndarray:
     """The stream's true Euler angles (rad) at time t (yaw interpolated unwrapped)."""
     ang = np.unwrap(np.radians(stream[:, 10:13]), axis=0)
     return np.array([np.interp(t, stream[:, 0], ang[:, i]) for i in range(3)])
-
-
-def _wrap(a):
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class _Relay(threading.Thread):
@@ -124,7 +120,7 @@ def test_end_to_end_attitude_through_a_pty(stream_file, capsys):
             continue
         truth = _truth_at(stream, t)
         err = np.degrees(
-            [_wrap(v - w) for v, w in zip((m.roll, m.pitch, m.yaw), truth, strict=True)]
+            [wrap_rad(v - w) for v, w in zip((m.roll, m.pitch, m.yaw), truth, strict=True)]
         )
         errs.append(np.abs(err))
     errs = np.array(errs)
@@ -195,7 +191,7 @@ def test_live_input_drives_the_probe():
             t += 0.01
         att = link.wait_for(wire.Attitude, timeout=2)
         assert att is not None
-        assert abs(math.degrees(_wrap(att.yaw - yaw))) < 3.0
+        assert abs(math.degrees(wrap_rad(att.yaw - yaw))) < 3.0
         assert probe.stop() == 0
 
 

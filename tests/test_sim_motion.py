@@ -2,15 +2,9 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
+from husp.rotations import body_rates, dcm_nb, euler_rates
 from husp.sim.earth import SALAMANCA
-from husp.sim.motion import (
-    KeyframeMotion,
-    body_rates,
-    dcm_nb,
-    euler_rates,
-    servo_test,
-    truth,
-)
+from husp.sim.motion import KeyframeMotion, servo_test, truth
 
 
 def test_dcm_is_zyx_and_third_column_is_tilt_state():

@@ -14,7 +14,7 @@ about (1, 1, 0)/√2) and Q_B_I taking I coordinates to b coordinates (180° abo
 
 import numpy as np
 
-from husp.accuracy.quat import qconj, qmul
+from husp.rotations import qconj, qfrom_matrix, qmul
 
 _S = np.sqrt(0.5)
 #: NED coordinates -> ENU coordinates.
@@ -42,23 +42,16 @@ def broad_quat_to_probe(q_i_enu: np.ndarray) -> np.ndarray:
     return qmul(qmul(qconj(Q_ENU_NED), q_i_enu), Q_B_I)
 
 
-def quat_from_euler_zyx(euler: np.ndarray) -> np.ndarray:
-    """q(b -> n) from roll, pitch, yaw (N, 3) rad with E_n^b = R_x(φ)·R_y(θ)·R_z(ψ) (the paper's
-    eq. 1-4: E maps n-vectors into b), i.e. q = q_z(ψ) ⊗ q_y(θ) ⊗ q_x(φ)."""
-    e = np.atleast_2d(np.asarray(euler, dtype=float))
-    half = 0.5 * e
-    cr, sr = np.cos(half[:, 0]), np.sin(half[:, 0])
-    cp, sp = np.cos(half[:, 1]), np.sin(half[:, 1])
-    cy, sy = np.cos(half[:, 2]), np.sin(half[:, 2])
-    return np.stack(
-        [
-            cy * cp * cr + sy * sp * sr,
-            cy * cp * sr - sy * sp * cr,
-            cy * sp * cr + sy * cp * sr,
-            sy * cp * cr - cy * sp * sr,
-        ],
-        axis=1,
-    )
+def quat_from_acc_mag_enu(acc: np.ndarray, mag: np.ndarray) -> np.ndarray:
+    """Orientation IMU -> ENU from one accelerometer and one magnetometer sample (TRIAD):
+    up along the specific force, east along mag × up, north = up × east. This is BROAD's
+    start protocol: every filter begins from the first sample's acc and mag."""
+    up = np.asarray(acc, dtype=float) / np.linalg.norm(acc)
+    east = np.cross(mag, up)
+    east /= np.linalg.norm(east)
+    north = np.cross(up, east)
+    # rows: the ENU axes in IMU coordinates, i.e. the matrix IMU -> ENU
+    return qfrom_matrix(np.stack([east, north, up]))
 
 
 #: Other earth frames peers use, as q(frame -> ENU).

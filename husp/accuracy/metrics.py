@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from husp.accuracy.quat import qconj, qmul
+from husp.rotations import qconj, qmul
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@ peers people would pick instead, each with its documented parameters.
 
 Every filter gets the same start (BROAD's protocol): the first sample's accelerometer and
 magnetometer. Filters that take an initial quaternion get the TRIAD attitude of that sample
-(quat_from_acc_mag_enu); VQF initialises itself from its first samples; Fusion gets the
+(frames.quat_from_acc_mag_enu); VQF initialises itself from its first samples; Fusion gets the
 same quaternion and keeps its own start-up ramp. Each filter returns q(IMU -> ENU) per
 sample and the time its own run took.
 
@@ -39,8 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from husp.accuracy import frames
-from husp.accuracy.quat import quat_from_acc_mag_enu
 from husp.accuracy.resample import Stream
+from husp.rotations import quat_from_euler_zyx
 
 GYRO_RANGE_DPS = 2000.0  # myon aktos-t (BROAD's IMU)
 
@@ -65,7 +65,7 @@ def _timed(fn):
 
 
 def _initial_quat(stream: Stream) -> np.ndarray:
-    return quat_from_acc_mag_enu(stream.acc[0], stream.mag[0])
+    return frames.quat_from_acc_mag_enu(stream.acc[0], stream.mag[0])
 
 
 def _dip_deg(stream: Stream) -> float:
@@ -105,7 +105,7 @@ def _run_husp(variant: str) -> Callable[[Stream], FilterRun]:
         mag = np.ascontiguousarray(frames.imu_to_probe(stream.mag), dtype=np.float32)
         result, seconds = _timed(lambda: fusion.run_recording(gyr, acc, mag, stream.dt, params))
         seconds = float(getattr(result, "seconds", seconds))  # the C loop's own time if given
-        q_b_ned = frames.quat_from_euler_zyx(np.asarray(result.euler, dtype=float))
+        q_b_ned = quat_from_euler_zyx(np.asarray(result.euler, dtype=float))
         return FilterRun(frames.probe_quat_to_broad(q_b_ned), seconds)
 
     return run

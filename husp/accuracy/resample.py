@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from husp.accuracy.broad import Trial
-from husp.accuracy.quat import slerp
+from husp.rotations import slerp
 
 NATIVE = "native"
 EVAL_AT = ("end", "middle")

@@ -32,11 +32,10 @@ from husp.cases.geometry import (
     frame_probe_poses,
     image_to_probe_matrix,
     invert_rigid,
-    matrix_to_euler_zyx,
-    rotation_angle_deg,
 )
 from husp.cases.nearest import FrameIndex
 from husp.cases.reslice import reslice
+from husp.rotations import matrix_to_euler_zyx, rotation_angle_deg
 
 CLOSE_FACTOR = 3.0  # 'close' = within 3× the target's tolerances
 

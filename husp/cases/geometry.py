@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from husp.rotations import euler_zyx_to_matrix
+
 
 @dataclass(frozen=True)
 class ProbePose:
@@ -53,30 +55,6 @@ class ProbePose:
             "pitch_deg": self.pitch_deg,
             "yaw_deg": self.yaw_deg,
         }
-
-
-def euler_zyx_to_matrix(roll_deg: float, pitch_deg: float, yaw_deg: float) -> np.ndarray:
-    """Rz(yaw)·Ry(pitch)·Rx(roll), active, angles in degrees."""
-    r, p, y = np.radians([roll_deg, pitch_deg, yaw_deg])
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ ry @ rx
-
-
-def matrix_to_euler_zyx(rot: np.ndarray) -> tuple[float, float, float]:
-    """Inverse of euler_zyx_to_matrix: (roll_deg, pitch_deg, yaw_deg)."""
-    pitch = np.arcsin(np.clip(-rot[2, 0], -1.0, 1.0))
-    roll = np.arctan2(rot[2, 1], rot[2, 2])
-    yaw = np.arctan2(rot[1, 0], rot[0, 0])
-    return float(np.degrees(roll)), float(np.degrees(pitch)), float(np.degrees(yaw))
-
-
-def rotation_angle_deg(r1: np.ndarray, r2: np.ndarray) -> np.ndarray:
-    """Angle (degrees) of the rotation r1^T·r2; works on stacks (..., 3, 3)."""
-    tr = np.einsum("...ji,...ji->...", r1, r2)  # trace(r1^T r2)
-    return np.degrees(np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def image_to_probe_matrix(width_px: int, mm_per_px: float) -> np.ndarray:

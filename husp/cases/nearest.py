@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from husp.cases.geometry import rotation_angle_deg
+from husp.rotations import rotation_angle_deg
 
 
 def pose_distance(p1, r1, p2, r2, deg_weight_mm: float = 0.5) -> np.ndarray:

@@ -46,6 +46,7 @@ def _sources() -> list[Path]:
     return (
         sorted(here.glob("*.py"))
         + [cases / n for n in ("format.py", "volume.py", "geometry.py", "anisotropy.py")]
+        + [here.parent / "rotations.py"]
         + [p for r in library.REGIONS.values() for p in r.files()]
     )
 

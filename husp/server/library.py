@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from husp.rotations import wrap_deg
+
 log = logging.getLogger("husp.server.library")
 
 #: target states of husp.cases.engine.check_target -> the colour of the box on the image
@@ -181,7 +183,7 @@ class LiveCase:
                 "y_mm": round(tp.y_mm - pp.y_mm, 2),
                 "roll_deg": round(tp.roll_deg - pp.roll_deg, 2),
                 "pitch_deg": round(tp.pitch_deg - pp.pitch_deg, 2),
-                "yaw_deg": round(_wrap(tp.yaw_deg - pp.yaw_deg), 2),
+                "yaw_deg": round(wrap_deg(tp.yaw_deg - pp.yaw_deg), 2),
             },
             "box": box,
             "plane": self.plane(tp),
@@ -256,10 +258,6 @@ def encode_mesh(verts: np.ndarray, faces: np.ndarray) -> bytes:
     v = np.ascontiguousarray(verts, dtype="<f4")
     f = np.ascontiguousarray(faces, dtype="<u4")
     return struct.pack("<II", len(v), len(f)) + v.tobytes() + f.tobytes()
-
-
-def _wrap(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
 
 
 class CaseLibrary:

@@ -13,6 +13,8 @@ import dataclasses
 import logging
 import time
 
+from husp.rotations import wrap_deg
+
 log = logging.getLogger("husp.server")
 
 
@@ -73,7 +75,7 @@ class PoseSlot:
     ) -> Pose:
         """The probe's fused attitude; its yaw becomes relative to the pad's forward."""
         self._raw_yaw_deg = yaw_deg
-        yaw = (yaw_deg - self.yaw_ref_deg + 180.0) % 360.0 - 180.0
+        yaw = wrap_deg(yaw_deg - self.yaw_ref_deg)
         return self.update(
             source, t_src_ns=t_src_ns, roll_deg=roll_deg, pitch_deg=pitch_deg, yaw_deg=yaw
         )

@@ -20,6 +20,7 @@ import sys
 import threading
 import time
 
+from husp.rotations import wrap_rad
 from husp.sim.stream import live_lines
 
 STREAM_RATE_HZ = 200.0
@@ -43,11 +44,6 @@ SETTLE_RATE = 1e-5  # rad/s
 # from the line's time, so every rate step costs up to step x read period of heading;
 # steps of regular lines cancel out, a large one after a delay would not.
 MAX_CONTROL_DT = 0.02
-
-
-def _wrap(a: float) -> float:
-    """Into [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 class HandFollower:
@@ -79,10 +75,10 @@ class HandFollower:
         w, dtc = self.w, min(dt, MAX_CONTROL_DT)
         for i in range(3):
             self.euler[i] += self.rate[i] * dt  # what the held rate did since the last step
-            goal = _wrap(target[i]) if i == 2 else float(target[i])
+            goal = wrap_rad(target[i]) if i == 2 else float(target[i])
             if i == 2 and not -math.pi <= self.euler[i] < math.pi:
-                self.euler[i] = _wrap(self.euler[i])
-            d = _wrap(goal - self.euler[i]) if i == 2 else goal - self.euler[i]
+                self.euler[i] = wrap_rad(self.euler[i])
+            d = wrap_rad(goal - self.euler[i]) if i == 2 else goal - self.euler[i]
             if abs(d) < SETTLE_RAD and abs(self.rate[i]) < SETTLE_RATE:
                 self.euler[i], self.rate[i] = goal, 0.0  # settled: exactly on the target
                 continue

@@ -3,12 +3,8 @@ tilt-compensated compass the rig report compares the dual EKF's noise against.""
 
 import numpy as np
 
+from husp.rotations import wrap_rad
 from husp.sim.earth import SALAMANCA
-
-
-def wrap(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to [−π, π)."""
-    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
 def accel_mag_angles(acc: np.ndarray, mag: np.ndarray, field_ned=None) -> np.ndarray:
@@ -24,5 +20,5 @@ def accel_mag_angles(acc: np.ndarray, mag: np.ndarray, field_ned=None) -> np.nda
     uy = cf * mag[:, 1] - sf * mag[:, 2]
     uz = sf * mag[:, 1] + cf * mag[:, 2]
     lx = ct * mag[:, 0] + st * uz
-    yaw = wrap(np.arctan2(h[1], h[0]) - np.arctan2(uy, lx))
+    yaw = wrap_rad(np.arctan2(h[1], h[0]) - np.arctan2(uy, lx))
     return np.stack([roll, pitch, yaw], axis=1)

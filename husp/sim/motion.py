@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from husp.rotations import body_rates, dcm_nb
 from husp.sim.earth import SALAMANCA, Site
 
 
@@ -47,46 +48,7 @@ class MotionState:
         )
 
 
-# --- attitude kinematics -------------------------------------------------------------
-
-
-def dcm_nb(euler: np.ndarray) -> np.ndarray:
-    """E_n^b = R_x(φ)·R_y(θ)·R_z(ψ) (eq. 1–4) for euler (..., 3) = [φ, θ, ψ]; (..., 3, 3)."""
-    euler = np.asarray(euler, dtype=float)
-    cf, sf = np.cos(euler[..., 0]), np.sin(euler[..., 0])
-    ct, st = np.cos(euler[..., 1]), np.sin(euler[..., 1])
-    cp, sp = np.cos(euler[..., 2]), np.sin(euler[..., 2])
-    e = np.empty(euler.shape[:-1] + (3, 3))
-    e[..., 0, 0] = ct * cp
-    e[..., 0, 1] = ct * sp
-    e[..., 0, 2] = -st
-    e[..., 1, 0] = sf * st * cp - cf * sp
-    e[..., 1, 1] = sf * st * sp + cf * cp
-    e[..., 1, 2] = sf * ct
-    e[..., 2, 0] = cf * st * cp + sf * sp
-    e[..., 2, 1] = cf * st * sp - sf * cp
-    e[..., 2, 2] = cf * ct
-    return e
-
-
-def body_rates(euler: np.ndarray, euler_rate: np.ndarray) -> np.ndarray:
-    """Body rates ω (b frame) from Euler angles and rates: eq. 6 solved for ω."""
-    f, t = euler[..., 0], euler[..., 1]
-    df, dt, dp = euler_rate[..., 0], euler_rate[..., 1], euler_rate[..., 2]
-    wx = df - np.sin(t) * dp
-    wy = np.cos(f) * dt + np.sin(f) * np.cos(t) * dp
-    wz = -np.sin(f) * dt + np.cos(f) * np.cos(t) * dp
-    return np.stack([wx, wy, wz], axis=-1)
-
-
-def euler_rates(euler: np.ndarray, omega: np.ndarray) -> np.ndarray:
-    """Eq. 6: Euler rates from body rates (singular at θ = ±90°)."""
-    f, t = euler[..., 0], euler[..., 1]
-    wx, wy, wz = omega[..., 0], omega[..., 1], omega[..., 2]
-    df = wx + np.sin(f) * np.tan(t) * wy + np.cos(f) * np.tan(t) * wz
-    dt = np.cos(f) * wy - np.sin(f) * wz
-    dp = (np.sin(f) * wy + np.cos(f) * wz) / np.cos(t)
-    return np.stack([df, dt, dp], axis=-1)
+# --- what the sensing elements see ----------------------------------------------------
 
 
 @dataclass
@@ -254,7 +216,7 @@ class KeyframeMotion:
 
     def __init__(self, t_keys, euler_deg_keys, xy_mm_keys=None, name="keyframes"):
         # here, not at the top: the virtual probe's feeder process imports this module
-        # for body_rates/dcm_nb only and must start fast (scipy takes a second or more)
+        # for truth/stream lines only and must start fast (scipy takes a second or more)
         from scipy.interpolate import CubicSpline
 
         self.name = name

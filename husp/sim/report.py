@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure  # the OO API: no pyplot, no GUI backend
 from tqdm import tqdm
 
+from husp.rotations import wrap_rad
 from husp.sim.rig import (
     ANGLES,
     BIAS_DPS,
@@ -64,7 +65,7 @@ def plot_bias(b: BiasResult, path: Path) -> None:
     ax[0].plot(s.t, np.degrees(b.true_bias), "--", label="true gyro z bias")
     ax[0].axvline(b.t_eval, color="grey", lw=0.8)
     ax[0].set_ylabel("bias (°/s)")
-    err = np.degrees((b.euler[:, 2] - s.truth.euler[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+    err = np.degrees(wrap_rad(b.euler[:, 2] - s.truth.euler[:, 2]))
     ax[1].plot(s.t, err, lw=0.8, label="yaw error")
     ax[1].axhline(1.0, color="r", lw=0.6)
     ax[1].axhline(-1.0, color="r", lw=0.6)

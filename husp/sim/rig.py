@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from husp.sim.angles import accel_mag_angles, wrap
+from husp.rotations import wrap_rad
+from husp.sim.angles import accel_mag_angles
 from husp.sim.earth import SALAMANCA
 from husp.sim.motion import Hold, Static, servo_test
 from husp.sim.mpu9150 import ImuSamples, Mpu9150Config, Mpu9150Model
@@ -51,7 +52,7 @@ class RigResult:
 
     @property
     def error(self) -> np.ndarray:
-        return wrap(self.euler - self.samples.truth.euler)
+        return wrap_rad(self.euler - self.samples.truth.euler)
 
     @property
     def max_hold_error_deg(self) -> np.ndarray:
@@ -122,12 +123,12 @@ def hold_stats(
     out = []
     for h in holds:
         m = s.window(h.t_start + SETTLE_S, h.t_end)
-        err = wrap(euler[m] - s.truth.euler[m])
+        err = wrap_rad(euler[m] - s.truth.euler[m])
         # Noise: the deviation from a quadratic trend over the settled hold, so that the
         # filter's slow convergence after a move (part of the error, above) is not counted
         # as noise; the same for the accel/mag angles. Yaw unwrapped about the hold.
-        est_dev = _detrended(s.t[m], wrap(euler[m] - euler[m][len(euler[m]) // 2]))
-        raw_dev = _detrended(s.t[m], wrap(raw[m] - raw[m][len(raw[m]) // 2]))
+        est_dev = _detrended(s.t[m], wrap_rad(euler[m] - euler[m][len(euler[m]) // 2]))
+        raw_dev = _detrended(s.t[m], wrap_rad(raw[m] - raw[m][len(raw[m]) // 2]))
         out.append(
             HoldStats(
                 h.t_start,
@@ -156,7 +157,7 @@ def best_lag(s: ImuSamples, euler: np.ndarray, motion, axis: int, span=0.2) -> f
     def cost(tau: float) -> float:
         total = 0.0
         for w in windows:
-            r = wrap(euler[w, axis] - motion.sample(s.t[w] - tau).euler[:, axis])
+            r = wrap_rad(euler[w, axis] - motion.sample(s.t[w] - tau).euler[:, axis])
             total += float(np.sum((r - r.mean()) ** 2))
         return total
 
@@ -190,7 +191,7 @@ def run_rig_test(
         raise ValueError(f"params_mode must be 'rest' or 'defaults', not {params_mode!r}")
     euler, bias, flags = run_filter(s, params)
     raw = accel_mag_angles(s.acc, s.mag, SALAMANCA.field_ned)
-    err = wrap(euler - s.truth.euler)
+    err = wrap_rad(euler - s.truth.euler)
     lag = np.full(3, np.nan)
     lag[prof.axis] = best_lag(s, euler, prof, prof.axis)
     return RigResult(
@@ -240,7 +241,7 @@ def run_bias_experiment(
     params = filter_params(s, (0.0, 10.0), learn_s=None)
     euler, bias, _ = run_filter(s, params)
     k = int(np.searchsorted(s.t, t_eval))
-    err = wrap(euler[:, 2] - s.truth.euler[:, 2])
+    err = wrap_rad(euler[:, 2] - s.truth.euler[:, 2])
     m = (s.t >= 1.0) & (s.t <= t_eval)
     return BiasResult(
         samples=s,
@@ -280,8 +281,8 @@ def run_scenario(name: str, seed: int = 1, rate_hz: float = 30.0) -> ScenarioRes
     params = filter_params(s, (0.0, 2.0))
     euler, _, flags = run_filter(s, params)
     m = s.t > 2.0
-    err = np.degrees(np.abs(wrap(euler - s.truth.euler)))[m]
-    raw = np.degrees(np.abs(wrap(accel_mag_angles(s.acc, s.mag) - s.truth.euler)))[m]
+    err = np.degrees(np.abs(wrap_rad(euler - s.truth.euler)))[m]
+    raw = np.degrees(np.abs(wrap_rad(accel_mag_angles(s.acc, s.mag) - s.truth.euler)))[m]
     return ScenarioResult(
         name=name,
         description=sc.description,

@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from husp.rotations import body_rates, dcm_nb, wrap_rad
 from husp.sim.earth import SALAMANCA, Site
-from husp.sim.motion import body_rates, dcm_nb, truth
+from husp.sim.motion import truth
 
 if TYPE_CHECKING:
     from husp.sim.mpu9150 import Mpu9150Config
@@ -164,7 +165,7 @@ def live_lines(
             gyr = body_rates(eul, np.asarray(got[2], float))
         else:
             d_eul = eul - prev[1]
-            d_eul[2] = (d_eul[2] + np.pi) % (2 * np.pi) - np.pi  # yaw wraps
+            d_eul[2] = wrap_rad(d_eul[2])  # yaw wraps
             gyr = body_rates(eul, d_eul / h)
         acc_n = 2 * ((pos - prev[2]) / h - (prev[2] - prev[3]) / prev[4]) / (h + prev[4])
         e = dcm_nb(eul)

@@ -28,9 +28,10 @@ from tqdm import tqdm
 
 from husp.cases.errors import CaseError
 from husp.cases.format import Frames
-from husp.cases.geometry import euler_zyx_to_matrix, image_to_probe_matrix
+from husp.cases.geometry import image_to_probe_matrix
 from husp.cases.importers.plus_sequence import ImportReport
 from husp.cases.importers.sequence_file import parse_matrix
+from husp.rotations import euler_zyx_to_matrix
 
 POSE_COLUMNS = ("x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
