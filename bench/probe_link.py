@@ -20,7 +20,9 @@ import numpy as np
 
 from husp.probe import wire
 from husp.probe.link import ProbeLink
-from husp.probe.virtual import VirtualProbe, export_profile
+from husp.probe.virtual import VirtualProbe
+from husp.rotations import wrap_rad
+from husp.sim.stream import MIN_RATE_HZ, export_stream
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -40,7 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     with tempfile.TemporaryDirectory() as tmp:
-        csv = export_profile(args.profile, Path(tmp) / "motion.csv", ideal=args.ideal, seed=1)
+        csv = Path(tmp) / "motion.csv"
+        export_stream(args.profile, MIN_RATE_HZ, csv, ideal=args.ideal, seed=1)
         stream = np.loadtxt(csv, delimiter=",", skiprows=1)
         extra = ("--priority", str(args.priority)) if args.priority else ()
         probe = VirtualProbe(stream=csv, rate_hz=args.rate, mode=args.mode, extra_args=extra)
@@ -84,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
         ang = np.unwrap(np.radians(stream[:, 10:13]), axis=0)
         truth = np.stack([np.interp(t, stream[:, 0], ang[:, i]) for i in range(3)], axis=1)
         est = np.array([[m.roll, m.pitch, m.yaw] for m in att])
-        err = np.degrees((est - truth + np.pi) % (2 * np.pi) - np.pi)[t > 1.0]
+        err = np.degrees(wrap_rad(est - truth))[t > 1.0]
         rms = np.sqrt(np.mean(err**2, axis=0))
         print(
             f"attitude error vs truth after 1 s (deg): RMS roll {rms[0]:.2f} pitch "

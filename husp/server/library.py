@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from husp.cases.errors import CaseError
+from husp.rotations import wrap_deg
 
 log = logging.getLogger("husp.server.library")
 
@@ -187,7 +188,7 @@ class LiveCase:
                 "y_mm": round(tp.y_mm - pp.y_mm, 2),
                 "roll_deg": round(tp.roll_deg - pp.roll_deg, 2),
                 "pitch_deg": round(tp.pitch_deg - pp.pitch_deg, 2),
-                "yaw_deg": round(_wrap(tp.yaw_deg - pp.yaw_deg), 2),
+                "yaw_deg": round(wrap_deg(tp.yaw_deg - pp.yaw_deg), 2),
             },
             "box": box,
             "plane": self.plane(tp),
@@ -262,10 +263,6 @@ def encode_mesh(verts: np.ndarray, faces: np.ndarray) -> bytes:
     v = np.ascontiguousarray(verts, dtype="<f4")
     f = np.ascontiguousarray(faces, dtype="<u4")
     return struct.pack("<II", len(v), len(f)) + v.tobytes() + f.tobytes()
-
-
-def _wrap(a: float) -> float:
-    return (a + 180.0) % 360.0 - 180.0
 
 
 ARCHIVE_SUFFIXES = (".zip", ".tar", ".tar.gz", ".tgz", ".tar.bz2", ".tar.xz")

@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from husp.rotations import body_rates, dcm_nb, wrap_rad
 from husp.sim.earth import SALAMANCA, Site
-from husp.sim.motion import body_rates, dcm_nb, truth
+from husp.sim.motion import truth
 
 if TYPE_CHECKING:
     from husp.sim.mpu9150 import Mpu9150Config
@@ -90,13 +91,17 @@ def export_stream(
     duration: float | None = None,
 ) -> int:
     """Write the motion stream CSV; returns the number of samples."""
-    t, gyr, acc, mag, eul = stream_arrays(profile, rate_hz, ideal, seed, duration)
+    return write_stream(out, *stream_arrays(profile, rate_hz, ideal, seed, duration))
+
+
+def write_stream(out: Path, t, gyr, acc, mag, euler_rad) -> int:
+    """Write arrays (N,), (N, 3) x 4 as a motion-stream file; returns the number of lines."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(out, "w", encoding="ascii") as f:
         f.write(HEADER + "\n")
         for k in range(len(t)):
-            f.write(format_line(t[k], gyr[k], acc[k], mag[k], eul[k]) + "\n")
+            f.write(format_line(t[k], gyr[k], acc[k], mag[k], euler_rad[k]) + "\n")
     return len(t)
 
 
@@ -160,7 +165,7 @@ def live_lines(
             gyr = body_rates(eul, np.asarray(got[2], float))
         else:
             d_eul = eul - prev[1]
-            d_eul[2] = (d_eul[2] + np.pi) % (2 * np.pi) - np.pi  # yaw wraps
+            d_eul[2] = wrap_rad(d_eul[2])  # yaw wraps
             gyr = body_rates(eul, d_eul / h)
         acc_n = 2 * ((pos - prev[2]) / h - (prev[2] - prev[3]) / prev[4]) / (h + prev[4])
         e = dcm_nb(eul)
