@@ -150,7 +150,9 @@ link.on("cases", (msg: { cases: CaseSummary[] }) => {
       link.send({ type: "select_case", id: null });
       $("case-title").textContent = "Choose a case…";
       $("case-region").textContent = "";
-      $("case-note").textContent = now ? `“${now.title}” can no longer be loaded: ${now.error}` : `The case “${cur}” was removed from the library.`;
+      $("case-note").textContent = now
+        ? `“${now.title}” can no longer be loaded: ${now.error}`
+        : `The case “${cur}” was removed from the library.`;
       $("teach-text").innerHTML = `<p class="muted">${escapeHtml($("case-note").textContent!)} Choose another case (<kbd>L</kbd>).</p>`;
       renderCaseList();
       if (!($("case-dialog") as HTMLDialogElement).open) ($("case-dialog") as HTMLDialogElement).showModal();
@@ -257,7 +259,11 @@ async function selectCase(id: string): Promise<void> {
   ($("case-dialog") as HTMLDialogElement).close();
   if (body3d) {
     const anatomical = hasAnchor(info.body_region);
-    body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, [(x0 + x1) / 2, (y0 + y1) / 2, 0]);
+    body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, [
+      (x0 + x1) / 2,
+      (y0 + y1) / 2,
+      0,
+    ]);
     void loadAnatomy(id);
   }
   renderPad();
@@ -313,14 +319,20 @@ function renderTeaching(): void {
     el.innerHTML =
       `<ul class="structs">` +
       info.structures
-        .map((s) => `<li><span class="sw" style="background:${escapeHtml(s.colour)}"></span><b>${escapeHtml(s.name)}</b> <span class="muted">${escapeHtml(s.kind)}</span>${s.description ? `<br><span class="muted">${escapeHtml(s.description)}</span>` : ""}</li>`)
+        .map(
+          (s) =>
+            `<li><span class="sw" style="background:${escapeHtml(s.colour)}"></span><b>${escapeHtml(s.name)}</b> <span class="muted">${escapeHtml(s.kind)}</span>${s.description ? `<br><span class="muted">${escapeHtml(s.description)}</span>` : ""}</li>`,
+        )
         .join("") +
       `</ul>`;
     return;
   }
   const md = info.teaching[state.tab as "anatomy" | "reading" | "mistakes"] ?? "";
   const tgt = info.targets.find((t: any) => t.id === state.targetId);
-  const head = state.tab === "anatomy" && tgt ? `<div class="goal"><b>Find:</b> ${escapeHtml(tgt.title)}${tgt.description ? ` — ${escapeHtml(tgt.description)}` : ""}</div>` : "";
+  const head =
+    state.tab === "anatomy" && tgt
+      ? `<div class="goal"><b>Find:</b> ${escapeHtml(tgt.title)}${tgt.description ? ` — ${escapeHtml(tgt.description)}` : ""}</div>`
+      : "";
   el.innerHTML = head + renderMarkdown(md);
 }
 
@@ -337,7 +349,8 @@ function renderStatus(): void {
     cls = "bad";
     text = "server gone — reconnecting";
     offline = "Server gone — last image held";
-    banner.textContent = "The HUSP server has stopped or cannot be reached. Reconnecting by itself when it is back (start it again with husp serve or husp demo).";
+    banner.textContent =
+      "The HUSP server has stopped or cannot be reached. Reconnecting by itself when it is back (start it again with husp serve or husp demo).";
     banner.classList.remove("hidden");
   } else if (s) {
     const disconnected = s.state === "disconnected" || s.state === "searching" || s.state === "failed";
@@ -345,20 +358,27 @@ function renderStatus(): void {
     cls = disconnected ? "bad" : s.state === "manual" ? "info" : s.state === "degraded" ? "warn" : "ok";
     const rate = s.kind === "none" ? "" : ` · ${s.rate_hz.toFixed(0)} Hz`;
     const errs = s.drops || s.crc_errors ? ` · ${s.drops} dropped · ${s.crc_errors} CRC` : "";
-    text = disconnected ? (virtual ? "virtual probe restarting" : "probe disconnected") : `${s.label}${rate}${errs}${s.state === "degraded" ? ` · ${s.detail}` : ""}`;
+    text = disconnected
+      ? virtual
+        ? "virtual probe restarting"
+        : "probe disconnected"
+      : `${s.label}${rate}${errs}${s.state === "degraded" ? ` · ${s.detail}` : ""}`;
     banner.classList.toggle("hidden", !disconnected);
     if (disconnected) {
       offline = virtual ? "Virtual probe restarting — last image held" : "Probe disconnected — last image held";
       // a virtual probe is a program, not a cable: the server restarts it (its exit code
       // and the daemon's words stay in the status pill's tooltip)
-      if (virtual && s.state === "failed") banner.textContent = `The virtual probe cannot start${s.detail ? ": " + s.detail : ""}. The server tries again every few seconds.`;
-      else if (virtual) banner.textContent = "The virtual probe stopped. The server starts a new one: the image resumes by itself in a few seconds.";
+      if (virtual && s.state === "failed")
+        banner.textContent = `The virtual probe cannot start${s.detail ? ": " + s.detail : ""}. The server tries again every few seconds.`;
+      else if (virtual)
+        banner.textContent = "The virtual probe stopped. The server starts a new one: the image resumes by itself in a few seconds.";
       else banner.textContent = `Probe disconnected${s.detail ? " — " + s.detail : ""}. Plug it back in: the image resumes by itself.`;
     }
     const sel = $("source-select") as HTMLSelectElement;
     if (![...sel.options].some((o) => o.value === s.kind)) sel.add(new Option(s.label, s.kind));
     if (document.activeElement !== sel) {
-      const want = s.kind === "serial" ? (s as any).port ?? "auto" : s.kind === "replay" ? `replay:${s.label.replace(/^replay /, "")}` : s.kind;
+      const want =
+        s.kind === "serial" ? ((s as any).port ?? "auto") : s.kind === "replay" ? `replay:${s.label.replace(/^replay /, "")}` : s.kind;
       sel.value = [...sel.options].some((o) => o.value === want) ? want : s.kind === "serial" ? "auto" : s.kind;
     }
     $("btn-record").classList.toggle("rec", !!state.status?.recording);
@@ -383,9 +403,11 @@ function renderStatus(): void {
     $("us-host").classList.toggle("stale", !!offline);
   }
   pill.className = `status-pill ${cls}`;
-  pill.dataset.state = !link.connected ? "server-gone" : s?.state ?? "offline";
+  pill.dataset.state = !link.connected ? "server-gone" : (s?.state ?? "offline");
   pill.querySelector(".text")!.textContent = text;
-  pill.title = s ? `${s.label}: ${s.state}${s.detail ? " — " + s.detail : ""}\nframes ${s.frames}, dropped ${s.drops}, CRC errors ${s.crc_errors}` : "";
+  pill.title = s
+    ? `${s.label}: ${s.state}${s.detail ? " — " + s.detail : ""}\nframes ${s.frames}, dropped ${s.drops}, CRC errors ${s.crc_errors}`
+    : "";
 }
 
 function renderTarget(): void {
@@ -411,13 +433,14 @@ function renderTarget(): void {
   } else {
     steps.innerHTML = "";
   }
-  body3d?.setTarget((t as any).plane ?? null, t.state, state.pose ? us.last?.meta.plane ?? null : null, state.showPath);
+  body3d?.setTarget((t as any).plane ?? null, t.state, state.pose ? (us.last?.meta.plane ?? null) : null, state.showPath);
 }
 
 function renderReadout(): void {
   const p = state.pose;
   if (!p) return;
-  $("pose-readout").textContent = `x ${p.x_mm.toFixed(0)} y ${p.y_mm.toFixed(0)} mm · roll ${p.roll_deg.toFixed(0)}° pitch ${p.pitch_deg.toFixed(0)}° yaw ${p.yaw_deg.toFixed(0)}°`;
+  $("pose-readout").textContent =
+    `x ${p.x_mm.toFixed(0)} y ${p.y_mm.toFixed(0)} mm · roll ${p.roll_deg.toFixed(0)}° pitch ${p.pitch_deg.toFixed(0)}° yaw ${p.yaw_deg.toFixed(0)}°`;
 }
 
 function renderPad(): void {
@@ -613,7 +636,8 @@ window.addEventListener("keydown", (e) => {
   // never changes the choice: a select is changed through its opened list (Space, Enter or
   // Alt+↓, or the mouse).
   const t = e.target;
-  if ((t instanceof HTMLInputElement && t.type !== "range") || t instanceof HTMLTextAreaElement || e.ctrlKey || e.metaKey || e.altKey) return;
+  if ((t instanceof HTMLInputElement && t.type !== "range") || t instanceof HTMLTextAreaElement || e.ctrlKey || e.metaKey || e.altKey)
+    return;
   const act = shortcut(e);
   // no type-ahead on a focused menu at all: a letter must not pick "no hardware" either
   if (t instanceof HTMLSelectElement && (act || e.key.length === 1)) e.preventDefault();
@@ -663,7 +687,8 @@ async function fillSources(): Promise<void> {
     if (!r.ok) return;
     const { ports, recordings } = await r.json();
     const sel = $("source-select") as HTMLSelectElement;
-    for (const p of ports) if (![...sel.options].some((o) => o.value === p.device)) sel.add(new Option(`${p.device} (${p.description})`, p.device));
+    for (const p of ports)
+      if (![...sel.options].some((o) => o.value === p.device)) sel.add(new Option(`${p.device} (${p.description})`, p.device));
     for (const name of recordings) {
       const v = `replay:${name}`;
       if (![...sel.options].some((o) => o.value === v)) sel.add(new Option(`replay ${name}`, v));

@@ -130,7 +130,10 @@ test("the box turns green at the target pose and red away from it", async () => 
   const steps = await page.textContent("[data-testid=steps]");
   assert.match(steps, /Slide/, "the path does not say where to slide");
   const w = info.pad.axis_words; // the case's words for the pad's directions (case.json), not a table in the app
-  assert.ok([w.plus_x, w.minus_x, w.plus_y, w.minus_y].some((s) => steps.includes(` ${s}`)), `the path does not use the case's words: ${steps}`);
+  assert.ok(
+    [w.plus_x, w.minus_x, w.plus_y, w.minus_y].some((s) => steps.includes(` ${s}`)),
+    `the path does not use the case's words: ${steps}`,
+  );
   await shot("04-away-red.png");
   await clickPad(t.pose.x_mm, t.pose.y_mm);
   await until("green again", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "green", 30000);

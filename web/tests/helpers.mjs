@@ -94,7 +94,10 @@ export function contrastProblems(page, root = "body") {
     const parse = (c) => {
       const m = c.match(/rgba?\(([^)]+)\)/);
       if (!m) return [0, 0, 0, 0];
-      const v = m[1].split(/[ ,/]+/).filter(Boolean).map(Number);
+      const v = m[1]
+        .split(/[ ,/]+/)
+        .filter(Boolean)
+        .map(Number);
       return [v[0], v[1], v[2], v.length > 3 ? v[3] : 1];
     };
     const over = (top, under) => {

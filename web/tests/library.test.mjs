@@ -30,7 +30,10 @@ function addCase(id) {
 }
 const removeCase = (id) => rmSync(join(lib, id), { recursive: true, force: true });
 
-const cards = () => page.evaluate(() => [...document.querySelectorAll(".case-card")].map((b) => ({ id: b.dataset.caseId, disabled: b.disabled, text: b.textContent })));
+const cards = () =>
+  page.evaluate(() =>
+    [...document.querySelectorAll(".case-card")].map((b) => ({ id: b.dataset.caseId, disabled: b.disabled, text: b.textContent })),
+  );
 
 before(async () => {
   lib = mkdtempSync(join(tmpdir(), "husp-lib-"));

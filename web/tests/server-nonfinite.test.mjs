@@ -97,11 +97,9 @@ after(async () => {
 
 test("a HELLO with a NaN sample rate: the status bar shows the probe, then its unplugging", async () => {
   await page.goto(base + "/?3d=off");
-  await page.waitForFunction(
-    () => /nan-probe/.test(document.querySelector("[data-testid=source-status]")?.textContent ?? ""),
-    null,
-    { timeout: 20000 },
-  );
+  await page.waitForFunction(() => /nan-probe/.test(document.querySelector("[data-testid=source-status]")?.textContent ?? ""), null, {
+    timeout: 20000,
+  });
   assert.match(await page.textContent("[data-testid=source-status]"), /Hz/);
   assert.ok(await page.$("[data-testid=banner].hidden"), "the banner shows while the probe is connected");
   // the server's answer is strict JSON, what the page parses: the rate is unknown (null)

@@ -140,7 +140,9 @@ test("small text meets WCAG AA (4.5:1): the page, the case browser, the help, th
       const d = document.createElement("div");
       d.style.color = c;
       document.body.append(d);
-      const v = getComputedStyle(d).color.match(/[\d.]+/g).map(Number);
+      const v = getComputedStyle(d)
+        .color.match(/[\d.]+/g)
+        .map(Number);
       d.remove();
       return v;
     };

@@ -13,13 +13,7 @@ export const BOX_COLOURS: Record<string, string> = {
   red: "#ff5a5a",
 };
 
-export function drawTargetBox(
-  c: CanvasRenderingContext2D,
-  t: TargetState,
-  r: Rect,
-  sx: number,
-  sy: number,
-): void {
+export function drawTargetBox(c: CanvasRenderingContext2D, t: TargetState, r: Rect, sx: number, sy: number): void {
   const colour = BOX_COLOURS[t.state] ?? "#fff";
   c.strokeStyle = colour;
   c.lineWidth = 3;

@@ -65,7 +65,10 @@ export function pathSteps(t: TargetState, words: PadWords = DEFAULT_WORDS, yawDe
   // roll turns about x_b (normal to the image): the image rocks within its own plane;
   // +roll presses the array's +y end (away from the marker) into the skin.
   if (Math.abs(d.roll_deg) > tolDeg) {
-    steps.push({ kind: "rock", text: `Rock ${Math.abs(d.roll_deg).toFixed(0)}° heel–toe: press the ${d.roll_deg > 0 ? "end away from the marker" : "marker end"} in` });
+    steps.push({
+      kind: "rock",
+      text: `Rock ${Math.abs(d.roll_deg).toFixed(0)}° heel–toe: press the ${d.roll_deg > 0 ? "end away from the marker" : "marker end"} in`,
+    });
   }
   // pitch turns about y_b (the array): the beam fans out of the image plane; +pitch aims
   // the beam toward the probe's front x_b, which points along yaw on the pad.

@@ -53,7 +53,15 @@ const ANCHORS: Record<string, RegionAnchor> = {
   knee: limb(add(L_KNEE, [0, 0.05, 0.06]), thighAxis, [0, 0, -1], add(L_KNEE, [0.35, 0.1, 0.6])),
 };
 // Cases whose frame is not anatomical (an imported phantom recording): beside the body.
-const ELSEWHERE: RegionAnchor = { position: [0.0, 0.25, 0.45], axes: [[1, 0, 0], [0, -1, 0], [0, 0, -1]], camera: [0.4, 0.45, 1.0] };
+const ELSEWHERE: RegionAnchor = {
+  position: [0.0, 0.25, 0.45],
+  axes: [
+    [1, 0, 0],
+    [0, -1, 0],
+    [0, 0, -1],
+  ],
+  camera: [0.4, 0.45, 1.0],
+};
 
 export function hasAnchor(region: string): boolean {
   return region.toLowerCase() in ANCHORS;

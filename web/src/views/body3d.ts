@@ -56,7 +56,10 @@ export class Body3DView {
   ok = true;
   software = false;
 
-  constructor(private host: HTMLElement, imageCanvas: HTMLCanvasElement) {
+  constructor(
+    private host: HTMLElement,
+    imageCanvas: HTMLCanvasElement,
+  ) {
     let renderer: THREE.WebGLRenderer;
     try {
       renderer = new THREE.WebGLRenderer({ antialias: true, alpha: true, preserveDrawingBuffer: true });
@@ -136,7 +139,15 @@ export class Body3DView {
     this.caseGroup.add(this.pathLine);
 
     // until the first frame: the probe upright at the pad's origin, a 38 x 40 mm plane
-    this.setPlane([[0, -19, 0], [0, 19, 0], [0, 19, 40], [0, -19, 40]], false);
+    this.setPlane(
+      [
+        [0, -19, 0],
+        [0, 19, 0],
+        [0, 19, 40],
+        [0, -19, 40],
+      ],
+      false,
+    );
 
     new GLTFLoader().load(
       "models/body.glb",

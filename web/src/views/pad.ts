@@ -119,7 +119,11 @@ export class PadView {
     c.font = "12px system-ui, sans-serif";
     c.textAlign = "center";
     // the pad's edges named as the path names them (anatomical where the case allows)
-    const bare = (w: string) => w.replace(/^(to the |toward the )/, "").replace(/ side$/, "").replace(/ally$/, "al");
+    const bare = (w: string) =>
+      w
+        .replace(/^(to the |toward the )/, "")
+        .replace(/ side$/, "")
+        .replace(/ally$/, "al");
     c.fillText(`↑ ${bare(s.words.plus_x)}`, left + pw / 2, top - 6);
     c.fillText(`${bare(s.words.minus_x)} ↓ · ${s.region} · 10 mm grid`, left + pw / 2, top + ph + 14);
     c.save();

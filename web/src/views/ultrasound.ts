@@ -9,7 +9,6 @@ import { drawTargetBox } from "../aids/box";
 /** The engine's images are log-compressed over this span (dB): grey 0 = -60 dB, 255 = 0 dB. */
 export const NATIVE_RANGE_DB = 60;
 
-
 export class UltrasoundView {
   readonly image: HTMLCanvasElement;
   readonly overlay: HTMLCanvasElement;
@@ -153,7 +152,6 @@ export class UltrasoundView {
     }
   }
 
-
   private drawDepthScale(c: CanvasRenderingContext2D, r: { x: number; y: number; w: number; h: number }, depthMm: number): void {
     if (!depthMm) return;
     const x = r.x + r.w + 6;
@@ -185,5 +183,4 @@ export class UltrasoundView {
     c.arc(r.x + 12, r.y + 12, 5, 0, Math.PI * 2);
     c.fill();
   }
-
 }
