@@ -4,7 +4,7 @@
 // the server's (husp.cases.engine.check_target: within the case's tolerance_mm and
 // tolerance_deg with the structures in view = green; within 3x both = yellow).
 
-import type { TargetState } from "../net/socket";
+import type { TargetState } from "../net/messages";
 import type { Rect } from "./contours";
 
 export const BOX_COLOURS: Record<string, string> = {

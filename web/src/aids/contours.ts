@@ -3,7 +3,7 @@
 // importance — the targets' required structures, then nerves, arteries, bones, veins,
 // tendons, ligaments, muscles — and one that would cover another is left out.
 
-import type { Contour } from "../net/socket";
+import type { Contour } from "../net/messages";
 
 export type Rect = { x: number; y: number; w: number; h: number };
 

@@ -2,7 +2,7 @@
 // how to tilt, rock and turn. The remaining motion is the target minus the pose (the
 // server's `target.delta`); each step is shown only while it exceeds its tolerance.
 
-import type { TargetState } from "../net/socket";
+import type { TargetState } from "../net/messages";
 
 export interface PadWords {
   /** what +x and +y on the pad mean on this body region (from the case manifest) */

@@ -55,3 +55,34 @@ export function renderMarkdown(md: string): string {
   flush();
   return out.join("\n");
 }
+
+const ENTITIES: Record<string, string> = { "&amp;": "&", "&lt;": "<", "&gt;": ">", "&quot;": '"', "&#39;": "'" };
+const TAGS = /<(\/?)(p|ul|ol|li|h[1-6]|strong|em|code)>|([^<]+)/g;
+
+/** renderMarkdown's result as DOM nodes, built without the HTML parser: every "<" in it is
+ *  one of the few tags renderMarkdown writes (the text itself was escaped), and the text
+ *  between them is unescaped into text nodes. */
+export function markdownNodes(md: string): DocumentFragment {
+  const root = document.createDocumentFragment();
+  const open: Node[] = [root];
+  const names: string[] = [""];
+  for (const m of renderMarkdown(md).matchAll(TAGS)) {
+    const top = open[open.length - 1];
+    if (m[3] !== undefined) {
+      top.appendChild(document.createTextNode(m[3].replace(/&(amp|lt|gt|quot|#39);/g, (e) => ENTITIES[e])));
+    } else if (!m[1]) {
+      const el = document.createElement(m[2]);
+      top.appendChild(el);
+      open.push(el);
+      names.push(m[2]);
+    } else {
+      // a closing tag closes up to its opening one (** and * may overlap: "**a *b** c*")
+      const i = names.lastIndexOf(m[2]);
+      if (i > 0) {
+        open.length = i;
+        names.length = i;
+      }
+    }
+  }
+  return root;
+}

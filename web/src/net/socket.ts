@@ -2,57 +2,7 @@
 // reconnect with back-off, and a clock estimate so the page can report when it drew a pose
 // in the server's monotonic clock (docs/architecture.md, "Server API").
 
-export interface Pose {
-  x_mm: number;
-  y_mm: number;
-  roll_deg: number;
-  pitch_deg: number;
-  yaw_deg: number;
-  seq: number;
-  t_src_ns: number;
-  source: string;
-}
-
-export interface Contour {
-  name: string;
-  kind: string;
-  color: string;
-  /** closed polylines in image pixels [[col,row],...] */
-  paths: number[][][];
-}
-
-export interface TargetState {
-  id: string;
-  name: string;
-  plane?: number[][];
-  structures_missing?: string[];
-  state: "green" | "yellow" | "red";
-  structure?: string;
-  structure_visible?: boolean;
-  /** signed errors from the pose to the target: what remains to do */
-  delta: { x_mm: number; y_mm: number; roll_deg: number; pitch_deg: number; yaw_deg: number };
-  tolerance: { position_mm: number; angle_deg: number };
-  distance_mm: number;
-  angle_deg: number;
-  box?: number[] | null;
-}
-
-export interface FrameMeta {
-  type: "frame";
-  case: string;
-  seq: number;
-  t_src_ns: number;
-  width: number;
-  height: number;
-  encoding: "raw" | "png";
-  spacing_mm: [number, number];
-  depth_mm: number;
-  width_mm: number;
-  pose: Pose;
-  contours?: Contour[];
-  target?: TargetState | null;
-  plane?: number[][];
-}
+import type { FrameMeta, PageMessage, PongMessage, ServerMessages } from "./messages";
 
 export interface Frame {
   meta: FrameMeta;
@@ -60,32 +10,26 @@ export interface Frame {
   png: Blob | null;
 }
 
-export interface SourceStatus {
-  kind: string;
-  label: string;
-  state: string;
-  detail: string;
-  rate_hz: number;
-  frames: number;
-  drops: number;
-  crc_errors: number;
-  manual_orientation: boolean;
-}
+/** What the link reports: the server's text messages by type, a decoded image frame, and
+ *  the connection opening and closing. */
+export type LinkEvents = ServerMessages & { frame: Frame; open: void; close: void };
 
-export interface ServerStatus {
-  type: "status";
-  source: SourceStatus;
-  recording: string | null;
-  /** why the last recording stopped or could not start (disk full, no folder), else null */
-  recording_error: string | null;
-  clients: number;
-}
+type Handler<K extends keyof LinkEvents> = (msg: LinkEvents[K]) => void;
 
-type Handler = (msg: any) => void;
+// the types the page handles; anything else the server may add later is left alone
+const KNOWN: Record<keyof ServerMessages, true> = {
+  hello: true,
+  cases: true,
+  status: true,
+  pose: true,
+  pong: true,
+  case: true,
+  error: true,
+};
 
 export class Link {
   private ws: WebSocket | null = null;
-  private handlers = new Map<string, Handler[]>();
+  private handlers: { [K in keyof LinkEvents]?: Handler<K>[] } = {};
   private retryMs = 250;
   private pingTimer = 0;
   /** server_ns ≈ page_ms * 1e6 + offsetNs; from the ping with the shortest round trip */
@@ -95,14 +39,14 @@ export class Link {
 
   constructor(private url: string) {}
 
-  on(type: string, h: Handler): void {
-    const list = this.handlers.get(type) ?? [];
+  on<K extends keyof LinkEvents>(type: K, h: Handler<K>): void {
+    const list: Handler<K>[] = this.handlers[type] ?? [];
     list.push(h);
-    this.handlers.set(type, list);
+    this.handlers[type] = list as (typeof this.handlers)[K];
   }
 
-  private emit(type: string, msg: any): void {
-    for (const h of this.handlers.get(type) ?? []) h(msg);
+  private emit<K extends keyof LinkEvents>(type: K, msg: LinkEvents[K]): void {
+    for (const h of this.handlers[type] ?? []) (h as Handler<K>)(msg);
   }
 
   connect(): void {
@@ -113,28 +57,28 @@ export class Link {
       this.connected = true;
       this.retryMs = 250;
       this.bestRttMs = Infinity;
-      this.emit("open", {});
+      this.emit("open", undefined);
       for (let i = 0; i < 5; i++) setTimeout(() => this.ping(), i * 40);
       this.pingTimer = window.setInterval(() => this.ping(), 2000);
     };
     ws.onclose = () => {
       this.connected = false;
       window.clearInterval(this.pingTimer);
-      this.emit("close", {});
+      this.emit("close", undefined);
       setTimeout(() => this.connect(), this.retryMs);
       this.retryMs = Math.min(this.retryMs * 2, 4000);
     };
     ws.onmessage = (ev) => {
       if (typeof ev.data === "string") {
-        let msg: any;
+        let msg: ServerMessages[keyof ServerMessages];
         try {
-          msg = JSON.parse(ev.data);
+          msg = JSON.parse(ev.data) as ServerMessages[keyof ServerMessages];
         } catch {
           console.warn("husp: bad message from server", ev.data);
           return;
         }
         if (msg.type === "pong") this.onPong(msg);
-        this.emit(msg.type, msg);
+        if (Object.hasOwn(KNOWN, msg.type)) this.emit(msg.type, msg);
       } else {
         const frame = decodeFrame(ev.data as ArrayBuffer);
         if (frame) this.emit("frame", frame);
@@ -142,7 +86,7 @@ export class Link {
     };
   }
 
-  send(msg: object): void {
+  send(msg: PageMessage): void {
     if (this.ws && this.ws.readyState === WebSocket.OPEN) this.ws.send(JSON.stringify(msg));
   }
 
@@ -150,7 +94,7 @@ export class Link {
     this.send({ type: "ping", t_page_ms: performance.now() });
   }
 
-  private onPong(msg: { t_page_ms: number; t_server_ns: number }): void {
+  private onPong(msg: PongMessage): void {
     const now = performance.now();
     const rtt = now - msg.t_page_ms;
     // NTP's estimate: the server stamped its clock half-way through the round trip.

@@ -1,0 +1,356 @@
+// The server's messages, both ways, and its HTTP answers the page reads (docs/architecture.md,
+// "Server API"). Field spellings are exactly the server's.
+//
+// tests/test_web_messages.py parses this file and checks it against what the real server
+// sends, so it keeps a regular shape:
+// - every object shape is `export interface Name {` (optionally `extends Other`), one field a
+//   line, `name: Type;` (required) or `name?: Type;` (the server may leave it out), closed by
+//   `}` alone on its line; `/** */` and `//` comments may stand between fields;
+// - a field whose type names an interface of this file (also as `Name[]`, `Name | null`) is
+//   an object checked field by field; any other type (string, number, literals, tuples,
+//   `Record<...>`) is not looked into;
+// - `export type` lines hold only unions and maps of these interfaces.
+
+// --- server → page -----------------------------------------------------------------------
+
+export interface Pose {
+  x_mm: number;
+  y_mm: number;
+  roll_deg: number;
+  pitch_deg: number;
+  yaw_deg: number;
+  seq: number;
+  t_src_ns: number;
+  source: string;
+}
+
+/** A case of the library, as `hello`, `cases` and GET /api/cases list it. */
+export interface CaseSummary {
+  id: string;
+  title: string;
+  body_region: string;
+  side: string;
+  description: string;
+  targets: number;
+  /** the loader's message for a case that cannot be used (then only id and title count) */
+  error?: string;
+}
+
+export interface HelloMessage {
+  type: "hello";
+  version: number;
+  cases: CaseSummary[];
+}
+
+/** The library changed (a case added, changed or removed). */
+export interface CasesMessage {
+  type: "cases";
+  cases: CaseSummary[];
+}
+
+/** A real probe's HELLO. */
+export interface ProbeInfo {
+  serial: string;
+  firmware: string;
+  protocol: number;
+  /** null when the HELLO's is not a rate */
+  sample_rate_hz: number | null;
+}
+
+export interface SourceStatus {
+  kind: "none" | "serial" | "virtual" | "replay";
+  label: string;
+  state: string;
+  detail: string;
+  rate_hz: number;
+  frames: number;
+  drops: number;
+  crc_errors: number;
+  manual_orientation: boolean;
+  /** a USB probe: the port in use (null while searching) */
+  port?: string | null;
+  probe?: ProbeInfo | null;
+  /** the wire decoder's counters */
+  decoder?: Record<string, number>;
+  /** the virtual probe: its daemon's process id (null while it is not running) */
+  pid?: number | null;
+  restarts?: number;
+  stream_error_reports?: number;
+}
+
+export interface StatusMessage {
+  type: "status";
+  source: SourceStatus;
+  /** the file's name while recording, else null */
+  recording: string | null;
+  /** why the last recording stopped or could not start (disk full, no folder), else null */
+  recording_error: string | null;
+  clients: number;
+  rejected_messages: number;
+}
+
+/** A pose while no case is selected (then no frames come). */
+export interface PoseMessage {
+  type: "pose";
+  seq: number;
+  t_src_ns: number;
+  pose: Pose;
+}
+
+export interface Contour {
+  name: string;
+  kind: string;
+  color: string;
+  /** closed polylines in image pixels [[col,row],...] */
+  paths: number[][][];
+}
+
+/** Signed errors from the pose to the target: what remains to do. */
+export interface PoseDelta {
+  x_mm: number;
+  y_mm: number;
+  roll_deg: number;
+  pitch_deg: number;
+  yaw_deg: number;
+}
+
+export interface Tolerance {
+  position_mm: number;
+  angle_deg: number;
+}
+
+export interface TargetState {
+  id: string;
+  name: string;
+  state: "green" | "yellow" | "red";
+  distance_mm: number;
+  angle_deg: number;
+  tolerance: Tolerance;
+  structures_missing: string[];
+  delta: PoseDelta;
+  /** [x0, y0, x1, y1] image pixels around the target's structures, or null */
+  box: number[] | null;
+  /** the target's image plane in the pad frame (four corners, mm) */
+  plane: number[][];
+}
+
+/** The JSON header of a binary image frame (husp/server/frames.py). */
+export interface FrameMeta {
+  type: "frame";
+  case: string;
+  seq: number;
+  t_src_ns: number;
+  t_sent_ns: number;
+  pose: Pose;
+  width: number;
+  height: number;
+  encoding: "raw" | "png";
+  spacing_mm: [number, number];
+  depth_mm: number;
+  width_mm: number;
+  /** "frame" (the nearest recorded frame) or "volume" (a reslice) */
+  source: string;
+  frame_index: number | null;
+  plane: number[][];
+  /** only when the page asked for contours */
+  contours?: Contour[];
+  target: TargetState | null;
+}
+
+export interface PongMessage {
+  type: "pong";
+  t_page_ms: number;
+  t_server_ns: number;
+}
+
+/** The selection took effect. */
+export interface CaseMessage {
+  type: "case";
+  id: string | null;
+}
+
+/** A message of the page was rejected (or a recording failed). */
+export interface ErrorMessage {
+  type: "error";
+  message: string;
+}
+
+/** The text messages by their `type`. */
+export type ServerMessages = {
+  hello: HelloMessage;
+  cases: CasesMessage;
+  status: StatusMessage;
+  pose: PoseMessage;
+  pong: PongMessage;
+  case: CaseMessage;
+  error: ErrorMessage;
+};
+export type ServerMessage = ServerMessages[keyof ServerMessages];
+
+// --- page → server -----------------------------------------------------------------------
+
+export interface PingMessage {
+  type: "ping";
+  t_page_ms: number;
+}
+
+/** The frame is on the page's canvas: releases the next one. */
+export interface AckMessage {
+  type: "ack";
+  seq: number;
+}
+
+/** The animation frame that painted it, in the server's clock. */
+export interface DrawnMessage {
+  type: "drawn";
+  seq: number;
+  t_drawn_server_ns: number;
+}
+
+export interface SelectCaseMessage {
+  type: "select_case";
+  id: string | null;
+}
+
+export interface OptionsMessage {
+  type: "options";
+  contours: boolean;
+  target: string | null;
+  encoding: "raw" | "png";
+}
+
+export interface PadMessage {
+  type: "pad";
+  x_mm: number;
+  y_mm: number;
+}
+
+/** No-hardware mode only (ignored otherwise). */
+export interface OrientMessage {
+  type: "orient";
+  roll_deg: number;
+  pitch_deg: number;
+  yaw_deg: number;
+}
+
+export interface RecentreMessage {
+  type: "recentre";
+}
+
+export interface SetSourceMessage {
+  type: "set_source";
+  spec: string;
+}
+
+export interface RecordMessage {
+  type: "record";
+  on: boolean;
+}
+
+export type PageMessage =
+  | PingMessage
+  | AckMessage
+  | DrawnMessage
+  | SelectCaseMessage
+  | OptionsMessage
+  | PadMessage
+  | OrientMessage
+  | RecentreMessage
+  | SetSourceMessage
+  | RecordMessage;
+
+// --- HTTP answers ------------------------------------------------------------------------
+
+/** Words for the pad's axes in this case's anatomy (null: the page's generic words). */
+export interface AxisWords {
+  plus_x: string;
+  minus_x: string;
+  plus_y: string;
+  minus_y: string;
+}
+
+export interface CasePad {
+  x_range_mm: [number, number];
+  y_range_mm: [number, number];
+  pad_to_recording: number[][];
+  axis_words: AxisWords | null;
+}
+
+export interface CaseProbe {
+  width_mm: number;
+  depth_mm: number;
+  mm_per_px: number;
+}
+
+export interface CaseStructure {
+  name: string;
+  kind: string;
+  colour: string;
+  description: string;
+}
+
+export interface TargetPose {
+  x_mm: number;
+  y_mm: number;
+  roll_deg: number;
+  pitch_deg: number;
+  yaw_deg: number;
+}
+
+export interface CaseTarget {
+  id: string;
+  title: string;
+  description: string;
+  pose: TargetPose;
+  tolerance_mm: number;
+  tolerance_deg: number;
+  required_structures: string[];
+  plane: number[][];
+}
+
+export interface CaseTeaching {
+  anatomy: string;
+  reading: string;
+  mistakes: string;
+}
+
+/** GET /api/cases/{id} */
+export interface CaseInfo {
+  id: string;
+  title: string;
+  body_region: string;
+  side: string;
+  description: string;
+  pad: CasePad;
+  probe: CaseProbe;
+  image_source: string;
+  structures: CaseStructure[];
+  targets: CaseTarget[];
+  teaching: CaseTeaching;
+}
+
+export interface AnatomyMeshRef {
+  name: string;
+  kind: string;
+  colour: string;
+  /** relative to api/cases/{id}/ */
+  url: string;
+}
+
+/** GET /api/cases/{id}/anatomy */
+export interface AnatomyIndex {
+  frame: "pad";
+  units: "mm";
+  meshes: AnatomyMeshRef[];
+}
+
+export interface SerialPort {
+  device: string;
+  description: string;
+}
+
+/** GET /api/ports */
+export interface PortsAnswer {
+  ports: SerialPort[];
+  recordings: string[];
+}
