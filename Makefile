@@ -53,7 +53,7 @@ lint: venv web-deps
 	$(VENV)/bin/ruff check husp tests bench
 	$(VENV)/bin/ruff format --check husp tests bench
 ifneq ($(HAVE_WEB),)
-	cd web && npm run typecheck && npm run format:check
+	cd web && npm run typecheck && npm run lint && npm run format:check
 endif
 
 test-c: firmware

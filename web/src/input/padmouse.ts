@@ -67,7 +67,7 @@ export class PadMouse {
   async lock(): Promise<void> {
     try {
       // Raw counts where the browser can (no OS pointer acceleration), else plain movement.
-      await (this.target.requestPointerLock as any)({ unadjustedMovement: true });
+      await this.target.requestPointerLock({ unadjustedMovement: true });
     } catch {
       try {
         await this.target.requestPointerLock();
