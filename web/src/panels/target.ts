@@ -12,9 +12,12 @@ export class TargetPanel {
   private steps = byId("steps");
   private readout = byId("pose-readout");
   private select = byId<HTMLSelectElement>("target-select");
+  private stale = false;
 
   constructor(onPick: (targetId: string) => void) {
     this.select.onchange = () => onPick(this.select.value);
+    // after a choice the focus goes back to the page, so the next key is a shortcut again
+    this.select.addEventListener("change", () => this.select.blur());
   }
 
   /** The case's targets in the picker (shown only when there is a choice). */
@@ -29,13 +32,14 @@ export class TargetPanel {
   render(t: TargetState | null, pose: Pose | null, showPath: boolean, words: PadWords): void {
     const { badge, steps } = this;
     if (!t) {
-      badge.className = "target-badge";
+      badge.className = this.stale ? "target-badge stale" : "target-badge";
       badge.textContent = "no target";
       badge.dataset.state = "none";
       steps.replaceChildren();
       return;
     }
-    badge.className = `target-badge ${t.state}`;
+    // kept greyed while stale: a frame drawn after the status said so must not clear it
+    badge.className = `target-badge ${t.state}${this.stale ? " stale" : ""}`;
     badge.dataset.state = t.state;
     badge.textContent = `${WORD[t.state]} · ${t.distance_mm.toFixed(0)} mm · ${t.angle_deg.toFixed(0)}°`;
     if (showPath) {
@@ -49,6 +53,7 @@ export class TargetPanel {
 
   /** Greyed while no live pose comes (the last image is held). */
   setStale(stale: boolean): void {
+    this.stale = stale;
     this.badge.classList.toggle("stale", stale);
   }
 
