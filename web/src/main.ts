@@ -12,6 +12,7 @@ import { hasAnchor, regionAnchor } from "./views/anchors";
 import { PadMouse } from "./input/padmouse";
 import { listenKeys, type Action } from "./input/keymap";
 import { listenPadDrag } from "./input/paddrag";
+import { PoseOutbox } from "./input/outbox";
 import { anatomicalWords, DEFAULT_WORDS } from "./aids/path";
 import { byId, h } from "./panels/dom";
 import { StatusPanel } from "./panels/status";
@@ -19,6 +20,7 @@ import { TargetPanel } from "./panels/target";
 import { TeachingPanel } from "./panels/teaching";
 import { CaseListPanel } from "./panels/caselist";
 import { HelpPanel } from "./panels/help";
+import { ConsolePanel, type Toggle } from "./panels/console";
 import { Layout } from "./layout";
 import { initialState, usable } from "./state";
 
@@ -67,11 +69,10 @@ const padMouse = new PadMouse(
   { x_min: -40, x_max: 40, y_min: -40, y_max: 40 },
   (x, y) => queuePad(x, y),
   (locked) => {
-    byId("btn-lock").classList.toggle("on", locked);
+    consolePanel.showLocked(locked);
     byId("pad-hint").textContent = locked ? PAD_HINT_LOCKED : PAD_HINT;
   },
 );
-byId<HTMLInputElement>("cpi").value = String(padMouse.cpi);
 window.huspMouse = padMouse; // the browser tests drive the optical-mouse path
 
 const statusPanel = new StatusPanel(
@@ -98,26 +99,12 @@ const help = new HelpPanel(
 const layout = new Layout(us);
 window.huspFit = () => layout.fit();
 
-// --- sending input: at most once per animation frame, newest wins --------------------------
-let padPending: [number, number] | null = null;
-let orientPending = false;
+// the pad position and the manual orientation go out once per animation frame
+const outbox = new PoseOutbox(link, state);
 function queuePad(x: number, y: number): void {
-  padPending = [x, y];
+  outbox.setPad(x, y);
   renderPad();
 }
-function flushInput(): void {
-  if (padPending) {
-    link.send({ type: "pad", x_mm: padPending[0], y_mm: padPending[1] });
-    padPending = null;
-  }
-  if (orientPending && state.status?.source.manual_orientation) {
-    const m = state.manual;
-    link.send({ type: "orient", roll_deg: m.roll, pitch_deg: m.pitch, yaw_deg: m.yaw });
-  }
-  orientPending = false;
-  requestAnimationFrame(flushInput);
-}
-requestAnimationFrame(flushInput);
 
 // ?encoding=png asks for PNG frames instead of raw pixels (the latency benchmark compares them)
 const ENCODING = query.get("encoding") === "png" ? "png" : "raw";
@@ -309,7 +296,7 @@ function renderPad(): void {
   const tp = tinfo?.pose;
   pad.scene = {
     bounds: padMouse.bounds,
-    probe: { x: padPending?.[0] ?? p?.x_mm ?? 0, y: padPending?.[1] ?? p?.y_mm ?? 0, yaw: p?.yaw_deg ?? 0 },
+    probe: { x: outbox.pad?.[0] ?? p?.x_mm ?? 0, y: outbox.pad?.[1] ?? p?.y_mm ?? 0, yaw: p?.yaw_deg ?? 0 },
     target: tinfo && tp ? { x: tp.x_mm, y: tp.y_mm, yaw: tp.yaw_deg ?? 0, state: t?.state ?? "red", tolDeg: tinfo.tolerance_deg } : null,
     footprintMm: info.probe.width_mm,
     showPath: state.showPath,
@@ -320,28 +307,45 @@ function renderPad(): void {
 }
 
 // --- controls ------------------------------------------------------------------------
-function toggle(id: string, on: boolean): void {
-  byId(id).classList.toggle("on", on);
-}
+const consolePanel = new ConsolePanel({
+  gain: (db) => us.setGain(db),
+  range: (db) => us.setRange(db),
+  toggle: (which) => TOGGLES[which](),
+  lock: () => (padMouse.locked ? padMouse.unlock() : void padMouse.lock()),
+  recentre,
+  cpi: (cpi) => padMouse.setCpi(cpi),
+});
+consolePanel.showCpi(padMouse.cpi);
+const TOGGLES: Record<Toggle, () => void> = {
+  freeze: () => setFreeze(!us.frozen),
+  contours: () => setContours(!us.showContours),
+  box: () => setBox(!us.showBox),
+  path: () => setPath(!state.showPath),
+  skin: () => {
+    const on = !consolePanel.isOn("skin");
+    consolePanel.show("skin", on);
+    body3d?.setSkinVisible(on);
+  },
+};
 function setFreeze(on: boolean): void {
   us.frozen = on;
-  toggle("btn-freeze", on);
+  consolePanel.show("freeze", on);
   us.redrawOverlay();
 }
 function setContours(on: boolean): void {
   us.showContours = on;
-  toggle("btn-contours", on);
+  consolePanel.show("contours", on);
   sendOptions();
   us.redrawOverlay();
 }
 function setBox(on: boolean): void {
   us.showBox = on;
-  toggle("btn-box", on);
+  consolePanel.show("box", on);
   us.redrawOverlay();
 }
 function setPath(on: boolean): void {
   state.showPath = on;
-  toggle("btn-path", on);
+  consolePanel.show("path", on);
   renderTarget();
   renderPad();
 }
@@ -349,40 +353,12 @@ function recentre(): void {
   padMouse.recentre();
   link.send({ type: "recentre" });
 }
-byId<HTMLInputElement>("gain").oninput = (e) => {
-  const v = Number((e.target as HTMLInputElement).value);
-  us.setGain(v);
-  byId("gain-out").textContent = `${v > 0 ? "+" : ""}${v} dB`;
-};
-byId<HTMLInputElement>("range").oninput = (e) => {
-  const v = Number((e.target as HTMLInputElement).value);
-  us.setRange(v);
-  byId("range-out").textContent = `${v} dB`;
-};
-byId("btn-freeze").onclick = () => setFreeze(!us.frozen);
-byId("btn-contours").onclick = () => setContours(!us.showContours);
-byId("btn-box").onclick = () => setBox(!us.showBox);
-byId("btn-path").onclick = () => setPath(!state.showPath);
-byId("btn-skin").onclick = () => {
-  const on = !byId("btn-skin").classList.contains("on");
-  toggle("btn-skin", on);
-  body3d?.setSkinVisible(on);
-};
-byId("btn-lock").onclick = () => (padMouse.locked ? padMouse.unlock() : void padMouse.lock());
-byId("btn-recentre").onclick = recentre;
-byId<HTMLInputElement>("cpi").onchange = (e) => padMouse.setCpi(Number((e.target as HTMLInputElement).value));
 
 // No-hardware mode: keys and drag set the orientation; in every mode drag on the pad slides,
 // and so do the arrow keys (a keyboard-only trainee can reach every target).
 const KEY_STEP_DEG = 2;
 const KEY_STEP_MM = 2;
-function nudge(droll: number, dpitch: number, dyaw: number): void {
-  const m = state.manual;
-  m.roll = Math.max(-60, Math.min(60, m.roll + droll));
-  m.pitch = Math.max(-60, Math.min(60, m.pitch + dpitch));
-  m.yaw = ((((m.yaw + dyaw + 180) % 360) + 360) % 360) - 180;
-  orientPending = true;
-}
+const nudge = (droll: number, dpitch: number, dyaw: number) => outbox.nudge(droll, dpitch, dyaw);
 /** Slides the probe in the pad's frame (x forward = up the pad view, y right). */
 function slide(dx: number, dy: number): void {
   padMouse.set(padMouse.x + dx, padMouse.y + dy);
@@ -401,23 +377,17 @@ listenKeys((action: Action, shift: boolean) => {
     "pitch-minus": () => nudge(0, -deg, 0),
     "yaw-minus": () => nudge(0, 0, -deg),
     "yaw-plus": () => nudge(0, 0, deg),
-    upright: () => {
-      state.manual = { roll: 0, pitch: 0, yaw: 0 };
-      orientPending = true;
-    },
+    upright: () => outbox.upright(),
     recentre,
-    freeze: () => setFreeze(!us.frozen),
-    contours: () => setContours(!us.showContours),
-    box: () => setBox(!us.showBox),
-    path: () => setPath(!state.showPath),
+    freeze: TOGGLES.freeze,
+    contours: TOGGLES.contours,
+    box: TOGGLES.box,
+    path: TOGGLES.path,
     cases: () => caseList.open(),
     help: () => help.open(),
   };
   acts[action]();
 });
-// After a choice the focus goes back to the page, so the next key is a shortcut again.
-for (const id of ["target-select", "source-select"]) byId(id).addEventListener("change", () => byId(id).blur());
-for (const id of ["gain", "range"]) byId(id).addEventListener("pointerup", () => byId(id).blur());
 
 listenPadDrag(byId("pad-host"), pad, padMouse, nudge);
 

@@ -14,6 +14,8 @@ export class StatusPanel {
 
   constructor(onSource: (spec: string) => void, onRecord: () => void) {
     this.select.onchange = () => onSource(this.select.value);
+    // after a choice the focus goes back to the page, so the next key is a shortcut again
+    this.select.addEventListener("change", () => this.select.blur());
     this.record.onclick = onRecord;
   }
 

@@ -1,0 +1,64 @@
+// The console under the image (gain, dynamic range, freeze, contours, box, path), the 3D
+// view's skin switch, and the pad's controls (capture the mouse, re-centre, CPI).
+
+import { byId } from "./dom";
+
+export type Toggle = "freeze" | "contours" | "box" | "path" | "skin";
+
+export interface ConsoleActions {
+  gain(db: number): void;
+  range(db: number): void;
+  toggle(which: Toggle): void;
+  lock(): void;
+  recentre(): void;
+  cpi(cpi: number): void;
+}
+
+export class ConsolePanel {
+  private buttons: Record<Toggle, HTMLElement> = {
+    freeze: byId("btn-freeze"),
+    contours: byId("btn-contours"),
+    box: byId("btn-box"),
+    path: byId("btn-path"),
+    skin: byId("btn-skin"),
+  };
+  private cpiField = byId<HTMLInputElement>("cpi");
+
+  constructor(act: ConsoleActions) {
+    const gain = byId<HTMLInputElement>("gain");
+    gain.oninput = () => {
+      const v = Number(gain.value);
+      act.gain(v);
+      byId("gain-out").textContent = `${v > 0 ? "+" : ""}${v} dB`;
+    };
+    const range = byId<HTMLInputElement>("range");
+    range.oninput = () => {
+      const v = Number(range.value);
+      act.range(v);
+      byId("range-out").textContent = `${v} dB`;
+    };
+    // after a move the focus goes back to the page, so the next key is a shortcut again
+    for (const slider of [gain, range]) slider.addEventListener("pointerup", () => slider.blur());
+    for (const [which, b] of Object.entries(this.buttons)) b.onclick = () => act.toggle(which as Toggle);
+    byId("btn-lock").onclick = () => act.lock();
+    byId("btn-recentre").onclick = () => act.recentre();
+    this.cpiField.onchange = () => act.cpi(Number(this.cpiField.value));
+  }
+
+  isOn(which: Toggle): boolean {
+    return this.buttons[which].classList.contains("on");
+  }
+
+  show(which: Toggle, on: boolean): void {
+    this.buttons[which].classList.toggle("on", on);
+  }
+
+  /** The pad's controls: the mouse captured or not, the sensor's CPI. */
+  showLocked(locked: boolean): void {
+    byId("btn-lock").classList.toggle("on", locked);
+  }
+
+  showCpi(cpi: number): void {
+    this.cpiField.value = String(cpi);
+  }
+}
