@@ -39,4 +39,4 @@ export function initialState(): AppState {
 }
 
 /** A case the library can load. */
-export const usable = (c: CaseSummary | undefined): c is CaseSummary => !!c && !c.error;
+export const usable = (c: CaseSummary | undefined): boolean => !!c && !c.error;
