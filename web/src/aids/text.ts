@@ -76,11 +76,19 @@ export function markdownNodes(md: string): DocumentFragment {
       open.push(el);
       names.push(m[2]);
     } else {
-      // a closing tag closes up to its opening one (** and * may overlap: "**a *b** c*")
+      // a closing tag closes up to its opening one; emphasis closed with it is opened again
+      // after it, as the HTML parser does (** and * may overlap: "**a *b** c*")
       const i = names.lastIndexOf(m[2]);
       if (i > 0) {
+        const reopen = names.slice(i + 1);
         open.length = i;
         names.length = i;
+        for (const tag of reopen) {
+          const el = document.createElement(tag);
+          open[open.length - 1].appendChild(el);
+          open.push(el);
+          names.push(tag);
+        }
       }
     }
   }
