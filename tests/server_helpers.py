@@ -6,8 +6,8 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.server.app import Hub, make_app
-from husp.server.cli import make_source_factory
 from husp.server.library import CaseLibrary
+from husp.server.source_spec import make_source_factory
 
 
 @contextlib.asynccontextmanager

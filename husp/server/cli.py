@@ -8,51 +8,10 @@ import sys
 from pathlib import Path
 
 from husp import REPO_ROOT
+from husp.server.source_spec import SOURCE_HELP, check_startup_spec, make_source_factory
 
 DEFAULT_PORT = 8770
 DEFAULT_CASES = REPO_ROOT / "cache" / "cases"
-SOURCE_HELP = (
-    "where the pose comes from: 'auto' (find the USB probe by its hello frame), a serial "
-    "PORT (e.g. /dev/ttyACM0), 'virtual' (start the firmware's virtual probe and open its "
-    "pseudo-terminal), 'replay:FILE' (a recorded session), or 'none' (no hardware: keys "
-    "and mouse)"
-)
-
-
-def make_source_factory(recordings_dir: Path, rate_hz: float, motion: str | None):
-    """(spec, slot, trusted) -> Source, for the command line and for the page's picker."""
-    from husp.server.sources import ManualSource, ReplaySource
-
-    def factory(spec: str, slot, trusted: bool = True):
-        if spec == "none":
-            return ManualSource(slot)
-        if spec == "virtual":
-            from husp.server.virtual_source import VirtualProbeSource
-
-            return VirtualProbeSource(slot, rate_hz=rate_hz, motion=motion)
-        if spec == "auto":
-            from husp.server.serial_source import SerialProbeSource
-
-            return SerialProbeSource(slot, None)
-        if spec.startswith("replay:"):
-            name = spec[len("replay:") :]
-            path = Path(name)
-            if not trusted:  # a page may only replay what was recorded here
-                path = recordings_dir / Path(name).name
-                if Path(name).name != name or not path.is_file():
-                    raise ValueError(f"no recording {name!r} in {recordings_dir}")
-            return ReplaySource(slot, path)
-        from husp.server.sources import candidate_ports
-
-        if not trusted and spec not in candidate_ports():
-            raise ValueError(f"unknown pose source {spec!r}")
-        if trusted and not spec.startswith("/dev/") and not Path(spec).exists():
-            raise ValueError(f"unknown pose source {spec!r} ({SOURCE_HELP})")
-        from husp.server.serial_source import SerialProbeSource
-
-        return SerialProbeSource(slot, spec)
-
-    return factory
 
 
 def port_free(host: str, port: int) -> bool:
@@ -84,14 +43,11 @@ def run_server(
 
     library = CaseLibrary(cases)
     factory = make_source_factory(recordings, rate_hz, motion)
-    if probe.startswith("replay:"):  # a bad recording fails here, not later in the page
-        from husp.server.sources import read_recording
-
-        try:
-            read_recording(Path(probe[len("replay:") :]))
-        except (ValueError, OSError) as e:
-            print(f"husp serve: --probe {probe}: {e}", file=sys.stderr)
-            return 2
+    try:  # a bad recording fails here, not later in the page
+        check_startup_spec(probe)
+    except (ValueError, OSError) as e:
+        print(f"husp serve: --probe {probe}: {e}", file=sys.stderr)
+        return 2
     # Bind before anything starts (a virtual probe's huspd among them): a port in use is
     # a clear message and an exit, with nothing left behind.
     try:

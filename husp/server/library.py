@@ -18,12 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from husp.cases.errors import CaseError
-from husp.rotations import wrap_deg
+from husp.server import shapes
 
 log = logging.getLogger("husp.server.library")
 
-#: target states of husp.cases.engine.check_target -> the colour of the box on the image
-BOX_COLOUR = {"at": "green", "close": "yellow", "far": "red"}
 MESH_MAX_VOXELS = 56**3  # label volumes are downsampled to about this before marching cubes
 MESH_SKIP_KINDS = {"skin", "fat"}  # sheets over the whole case: the body model shows the skin
 
@@ -46,47 +44,8 @@ class LiveCase:
     def id(self) -> str:
         return self.case.id
 
-    def summary(self) -> dict:
-        c = self.case
-        return {
-            "id": c.id,
-            "title": c.title,
-            "body_region": c.body_region,
-            "side": c.side,
-            "description": c.description,
-            "targets": len(c.targets),
-        }
-
     def describe(self) -> dict:
-        c = self.case
-        return {
-            **self.summary(),
-            "pad": {
-                "x_range_mm": list(c.pad.x_range_mm),
-                "y_range_mm": list(c.pad.y_range_mm),
-                "pad_to_recording": np.asarray(c.pad.pad_to_recording).round(6).tolist(),
-                "axis_words": c.pad.axis_words,  # None: the page's generic words
-            },
-            "probe": {
-                "width_mm": c.probe.width_mm,
-                "depth_mm": c.probe.depth_mm,
-                "mm_per_px": c.probe.mm_per_px,
-            },
-            "image_source": self.engine_source(),
-            "structures": [
-                {"name": s.name, "kind": s.kind, "colour": s.colour, "description": s.description}
-                for s in c.structures
-            ],
-            "targets": [{**t.as_dict(), "plane": self.plane(t.pose)} for t in c.targets],
-            "teaching": {
-                "anatomy": c.teaching.anatomy,
-                "reading": c.teaching.reading,
-                "mistakes": c.teaching.mistakes,
-            },
-        }
-
-    def engine_source(self) -> str:
-        return self.engine.source
+        return shapes.case_description(self)
 
     def plane(self, pose, rendered=None) -> list[list[float]]:
         """The image plane's corners in the pad frame (mm): top-left, top-right (the skin
@@ -102,34 +61,17 @@ class LiveCase:
         return (m @ px.T).T[:, :3].round(3).tolist()
 
     def frame(self, pose, contours: bool, target_id: str | None = None) -> tuple[np.ndarray, dict]:
-        """The image at `pose` (a husp.server.pose.Pose) and its metadata for the page."""
-        from husp.cases.geometry import ProbePose
-
-        pp = ProbePose(pose.x_mm, pose.y_mm, pose.roll_deg, pose.pitch_deg, pose.yaw_deg)
-        img = self.engine.render(pp)
+        """The image at `pose` (a ProbePose: the live husp.server.pose.Pose is one) and its
+        JSON header's image part (shapes.frame_header)."""
+        img = self.engine.render(pose)
         # Tracing every outline is the costly part of a frame: all of them only when the page
         # shows them; otherwise just the targets' required structures (for the box, and for
         # green, which needs them in view).
-        outlines = self.engine.contours(pp, img) if contours else self._required_outlines(img)
-        meta: dict = {
-            "spacing_mm": [img.mm_per_px, img.mm_per_px],
-            "depth_mm": img.depth_mm,
-            "width_mm": img.width_mm,
-            "source": img.source,
-            "frame_index": img.frame_index,
-            "plane": self.plane(pp, img),
-        }
-        if contours:
-            meta["contours"] = [
-                {
-                    "name": c.structure,
-                    "kind": c.kind,
-                    "color": c.colour,
-                    "paths": [np.asarray(p).round(1).tolist() for p in c.polylines],
-                }
-                for c in outlines
-            ]
-        meta["target"] = self.target_state(pp, outlines, target_id)
+        outlines = self.engine.contours(pose, img) if contours else self._required_outlines(img)
+        target = self.target_state(pose, outlines, target_id)
+        meta = shapes.frame_header(
+            img, self.plane(pose, img), outlines if contours else None, target
+        )
         return img.pixels, meta
 
     def _required_outlines(self, img) -> list:
@@ -154,11 +96,11 @@ class LiveCase:
         chosen = [t for t in targets if t.id == target_id] or targets
         best = None
         for t in chosen:
-            res = self.engine.check_target(pp, t, outlines)
-            rank = (res.distance_mm / t.tolerance_mm) + (res.angle_deg / t.tolerance_deg)
+            check = self.engine.check_target(pp, t, outlines)
+            rank = (check.distance_mm / t.tolerance_mm) + (check.angle_deg / t.tolerance_deg)
             if best is None or rank < best[0]:
-                best = (rank, t, res)
-        _, t, res = best
+                best = (rank, t, check)
+        _, t, check = best
         box = None
         for c in outlines:
             if c.structure not in t.required_structures:
@@ -174,39 +116,12 @@ class LiveCase:
             m = 3.0 / self.case.probe.mm_per_px
             box = [round(box[0] - m, 1), round(box[1] - m, 1), round(box[2] + m, 1),
                    round(box[3] + m, 1)]  # fmt: skip
-        tp = t.pose
-        return {
-            "id": t.id,
-            "name": t.title,
-            "state": BOX_COLOUR[res.state],
-            "distance_mm": round(float(res.distance_mm), 2),
-            "angle_deg": round(float(res.angle_deg), 2),
-            "tolerance": {"position_mm": t.tolerance_mm, "angle_deg": t.tolerance_deg},
-            "structures_missing": list(res.missing),
-            "delta": {
-                "x_mm": round(tp.x_mm - pp.x_mm, 2),
-                "y_mm": round(tp.y_mm - pp.y_mm, 2),
-                "roll_deg": round(tp.roll_deg - pp.roll_deg, 2),
-                "pitch_deg": round(tp.pitch_deg - pp.pitch_deg, 2),
-                "yaw_deg": round(wrap_deg(tp.yaw_deg - pp.yaw_deg), 2),
-            },
-            "box": box,
-            "plane": self.plane(tp),
-        }
+        return shapes.target(t, check, pp, box, self.plane(t.pose))
 
     # --- 3D anatomy ---------------------------------------------------------------
 
     def anatomy_index(self) -> dict:
-        meshes = self._anatomy()
-        return {
-            "frame": "pad",
-            "units": "mm",
-            "meshes": [
-                {"name": s.name, "kind": s.kind, "colour": s.colour, "url": f"anatomy/{i}.bin"}
-                for i, s in enumerate(self.case.structures)
-                if s.name in meshes
-            ],
-        }
+        return shapes.anatomy_index(self.case.structures, self._anatomy())
 
     def anatomy_mesh(self, key: str) -> bytes | None:
         meshes = self._anatomy()
@@ -282,7 +197,7 @@ class _Entry:
 
     def listing(self) -> dict:
         if self.error is not None:
-            return {"id": self.name, "title": self.name, "targets": 0, "error": self.error}
+            return shapes.unusable_case(self.name, self.error)
         return self.summary
 
 
@@ -325,7 +240,7 @@ class CaseLibrary:
 
     def _listing(self, e: _Entry) -> dict:
         if e.name in self._dups:
-            return {"id": e.name, "title": e.name, "targets": 0, "error": self._dups[e.name]}
+            return shapes.unusable_case(e.name, self._dups[e.name])
         return e.listing()
 
     @property
@@ -407,14 +322,7 @@ class CaseLibrary:
                 entry.error = f"failed to load: {e}"
             else:
                 entry.case_id = case.id
-                entry.summary = {
-                    "id": case.id,
-                    "title": case.title,
-                    "body_region": case.body_region,
-                    "side": case.side,
-                    "description": case.description,
-                    "targets": len(case.targets),
-                }
+                entry.summary = shapes.case_summary(case)
             if entry.error:
                 log.warning("case %s is unusable: %s", path, entry.error)
             entries[name] = entry

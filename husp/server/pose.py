@@ -13,24 +13,21 @@ import dataclasses
 import logging
 import time
 
+from husp.cases.geometry import ProbePose
 from husp.rotations import wrap_deg
 
 log = logging.getLogger("husp.server")
 
 
 @dataclasses.dataclass(frozen=True)
-class Pose:
-    x_mm: float = 0.0
-    y_mm: float = 0.0
-    roll_deg: float = 0.0
-    pitch_deg: float = 0.0
-    yaw_deg: float = 0.0
+class Pose(ProbePose):
+    """The live pose: the engine's ProbePose (the five numbers, defined once) with its
+    place in the stream (seq), its source time and its source's kind. The image engine
+    takes it as it is."""
+
     seq: int = 0
     t_src_ns: int = 0
     source: str = "none"
-
-    def to_json(self) -> dict:
-        return dataclasses.asdict(self)
 
 
 class PoseSlot:

@@ -1,0 +1,236 @@
+"""Every JSON shape the server sends, built from the domain objects (docs/architecture.md,
+"Server API"): the WebSocket messages, the frames' JSON header and the HTTP answers.
+
+One spelling per field on the wire. The names the domain objects use differ in two places,
+and this module is the only one that knows it:
+- a contour (husp.cases.contours.Contour: structure, kind, colour, polylines) is sent as
+  {name, kind, color, paths} — the page's reader (web/src) takes that spelling;
+- a target check's state (husp.cases.engine.TargetCheck.state: at, close, far) is sent as
+  the box's colour: green, yellow, red (TARGET_STATE).
+Structures and anatomy meshes keep the case format's `colour` (docs/case-format.md).
+"""
+
+import dataclasses
+
+import numpy as np
+
+from husp.rotations import wrap_deg
+
+PROTOCOL_VERSION = 1
+
+#: the message types the server sends (`frame` is the JSON header of a binary frame)
+SENT_TYPES = ("hello", "cases", "status", "pose", "frame", "pong", "case", "error")
+
+#: TargetCheck.state -> the wire's target state (the box's colour)
+TARGET_STATE = {"at": "green", "close": "yellow", "far": "red"}
+
+
+def message(kind: str, **fields) -> dict:
+    """A message of one of SENT_TYPES (a new type must be added there, and to the doc)."""
+    if kind not in SENT_TYPES:
+        raise ValueError(f"message type {kind!r} is not in SENT_TYPES")
+    return {"type": kind, **fields}
+
+
+# --- the case library -------------------------------------------------------------------
+
+
+def case_summary(case) -> dict:
+    """A usable case in the listing (from its manifest or the loaded case)."""
+    return {
+        "id": case.id,
+        "title": case.title,
+        "body_region": case.body_region,
+        "side": case.side,
+        "description": case.description,
+        "targets": len(case.targets),
+    }
+
+
+def case_list(listing: list[dict]) -> dict:
+    """GET /api/cases: every case of the library, usable or not (CaseLibrary.summaries)."""
+    return {"cases": listing}
+
+
+def unusable_case(name: str, error: str) -> dict:
+    """A case that cannot be loaded, in the listing: its file or folder name and why."""
+    return {"id": name, "title": name, "targets": 0, "error": error}
+
+
+def structure(s) -> dict:
+    return {"name": s.name, "kind": s.kind, "colour": s.colour, "description": s.description}
+
+
+def case_description(live) -> dict:
+    """GET /api/cases/{id}: the summary, pad, probe, structures, targets, teaching."""
+    c = live.case
+    return {
+        **case_summary(c),
+        "pad": {
+            "x_range_mm": list(c.pad.x_range_mm),
+            "y_range_mm": list(c.pad.y_range_mm),
+            "pad_to_recording": np.asarray(c.pad.pad_to_recording).round(6).tolist(),
+            "axis_words": c.pad.axis_words,  # None: the page's generic words
+        },
+        "probe": {
+            "width_mm": c.probe.width_mm,
+            "depth_mm": c.probe.depth_mm,
+            "mm_per_px": c.probe.mm_per_px,
+        },
+        "image_source": live.engine.source,
+        "structures": [structure(s) for s in c.structures],
+        "targets": [{**t.as_dict(), "plane": live.plane(t.pose)} for t in c.targets],
+        "teaching": {
+            "anatomy": c.teaching.anatomy,
+            "reading": c.teaching.reading,
+            "mistakes": c.teaching.mistakes,
+        },
+    }
+
+
+def anatomy_index(structures, meshes: dict) -> dict:
+    """GET /api/cases/{id}/anatomy: the structures that have a surface mesh."""
+    return {
+        "frame": "pad",
+        "units": "mm",
+        "meshes": [
+            {"name": s.name, "kind": s.kind, "colour": s.colour, "url": f"anatomy/{i}.bin"}
+            for i, s in enumerate(structures)
+            if s.name in meshes
+        ],
+    }
+
+
+# --- frames -----------------------------------------------------------------------------
+
+
+def pose(p) -> dict:
+    """A live pose (husp.server.pose.Pose): the five numbers, seq, t_src_ns, source."""
+    return dataclasses.asdict(p)
+
+
+def contour(c) -> dict:
+    return {
+        "name": c.structure,
+        "kind": c.kind,
+        "color": c.colour,
+        "paths": [np.asarray(p).round(1).tolist() for p in c.polylines],
+    }
+
+
+def target(t, check, pp, box: list | None, plane: list) -> dict:
+    """The box: target `t`'s check at pose `pp` (TargetCheck), what remains to do."""
+    tp = t.pose
+    return {
+        "id": t.id,
+        "name": t.title,
+        "state": TARGET_STATE[check.state],
+        "distance_mm": round(float(check.distance_mm), 2),
+        "angle_deg": round(float(check.angle_deg), 2),
+        "tolerance": {"position_mm": t.tolerance_mm, "angle_deg": t.tolerance_deg},
+        "structures_missing": list(check.missing),
+        "delta": {
+            "x_mm": round(tp.x_mm - pp.x_mm, 2),
+            "y_mm": round(tp.y_mm - pp.y_mm, 2),
+            "roll_deg": round(tp.roll_deg - pp.roll_deg, 2),
+            "pitch_deg": round(tp.pitch_deg - pp.pitch_deg, 2),
+            "yaw_deg": round(wrap_deg(tp.yaw_deg - pp.yaw_deg), 2),
+        },
+        "box": box,
+        "plane": plane,
+    }
+
+
+def frame_header(img, plane: list, contours: list | None, target_json: dict | None) -> dict:
+    """The image's part of a frame's JSON (RenderedImage `img`); frame() adds the rest."""
+    meta: dict = {
+        "spacing_mm": [img.mm_per_px, img.mm_per_px],
+        "depth_mm": img.depth_mm,
+        "width_mm": img.width_mm,
+        "source": img.source,
+        "frame_index": img.frame_index,
+        "plane": plane,
+    }
+    if contours is not None:
+        meta["contours"] = [contour(c) for c in contours]
+    meta["target"] = target_json
+    return meta
+
+
+def frame(header: dict, case_id: str, p, t_sent_ns: int) -> dict:
+    """A frame's whole JSON (encode_frame adds width, height, encoding)."""
+    return message(
+        "frame", **header, case=case_id, seq=p.seq, t_src_ns=p.t_src_ns, pose=pose(p),
+        t_sent_ns=t_sent_ns,
+    )  # fmt: skip
+
+
+# --- the WebSocket messages -------------------------------------------------------------
+
+
+def hello(cases: list[dict]) -> dict:
+    return message("hello", version=PROTOCOL_VERSION, cases=cases)
+
+
+def cases(listing: list[dict]) -> dict:
+    return message("cases", cases=listing)
+
+
+def status(source, recorder, recording_error: str | None, clients: int, rejected: int) -> dict:
+    return message(
+        "status",
+        source=source.status(),
+        recording=str(recorder.path.name) if recorder else None,
+        recording_error=recording_error,
+        clients=clients,
+        rejected_messages=rejected,
+    )
+
+
+def pose_message(p) -> dict:
+    return message("pose", seq=p.seq, t_src_ns=p.t_src_ns, pose=pose(p))
+
+
+def pong(t_page_ms: float, t_server_ns: int) -> dict:
+    return message("pong", t_page_ms=t_page_ms, t_server_ns=t_server_ns)
+
+
+def case_selected(case_id: str | None) -> dict:
+    return message("case", id=case_id)
+
+
+def error(text: str) -> dict:
+    return message("error", message=text)
+
+
+# --- other HTTP answers -----------------------------------------------------------------
+
+
+def latency(latency_ms, server_ms) -> dict:
+    """GET /api/latency: source->drawn and source->sent, each {count, median, p99, max}."""
+
+    def summary(vals) -> dict:
+        if not vals:
+            return {"count": 0}
+        s = sorted(vals)
+        n = len(s)
+        return {
+            "count": n,
+            "median_ms": round(s[n // 2], 3),
+            "p99_ms": round(s[min(n - 1, int(0.99 * n))], 3),
+            "max_ms": round(s[-1], 3),
+        }
+
+    return {"source_to_drawn": summary(latency_ms), "source_to_sent": summary(server_ms)}
+
+
+def ports(found, recordings: list[str]) -> dict:
+    """GET /api/ports: the serial ports a page may pick, the recordings it may replay."""
+    return {
+        "ports": [{"device": p.device, "description": p.description} for p in found],
+        "recordings": recordings,
+    }
+
+
+def http_error(text: str) -> dict:
+    return {"error": text}
