@@ -128,3 +128,18 @@ def test_unknown_message_types_are_refused():
         pass
     else:
         raise AssertionError("shapes.message accepted a type not in SENT_TYPES")
+
+
+def test_one_pose_type():
+    """The live pose is the engine's ProbePose (its five numbers defined once) plus its
+    place in the stream: the engine takes it as it is, and the wire's `pose` holds both."""
+    import dataclasses
+
+    from husp.cases import ProbePose
+    from husp.server.pose import Pose, PoseSlot
+
+    pose = PoseSlot().pose
+    assert isinstance(pose, ProbePose)
+    five = [f.name for f in dataclasses.fields(ProbePose)]
+    assert [f.name for f in dataclasses.fields(Pose)] == [*five, "seq", "t_src_ns", "source"]
+    assert list(shapes.pose(pose)) == [*five, "seq", "t_src_ns", "source"]
