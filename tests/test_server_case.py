@@ -50,6 +50,11 @@ def test_case_api_lists_describes_and_meshes(tmp_path):
                 async with s.get(url + "/api/cases/tiny") as r:
                     info = await r.json()
                 assert info["pad"]["x_range_mm"] == [-20.0, 20.0]
+                # one summary: the listing's entry is the description's head, field for field
+                assert {k: info[k] for k in cases[0] if k != "targets"} == {
+                    k: v for k, v in cases[0].items() if k != "targets"
+                }
+                assert cases[0]["targets"] == len(info["targets"])
                 assert info["targets"][0]["tolerance_mm"] == 2.0
                 assert "A nerve." in info["teaching"]["anatomy"]
                 async with s.get(url + "/api/cases/nope") as r:
