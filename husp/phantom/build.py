@@ -45,7 +45,8 @@ def _sources() -> list[Path]:
     cases = here.parent / "cases"
     return (
         sorted(here.glob("*.py"))
-        + [cases / n for n in ("format.py", "volume.py", "geometry.py", "anisotropy.py")]
+        + sorted((cases / "format").glob("*.py"))
+        + [cases / n for n in ("volume.py", "geometry.py", "anisotropy.py")]
         + [here.parent / "rotations.py"]
         + [p for r in library.REGIONS.values() for p in r.files()]
     )
