@@ -2,64 +2,17 @@
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
 
 from husp.cases.errors import CaseError
-from husp.cases.files import MAX_TEXT_BYTES, CaseFiles, check_relpath, open_case_files
+from husp.cases.files import MANIFEST, MAX_TEXT_BYTES, CaseFiles, open_case_files
+from husp.cases.format import manifest as mf
 from husp.cases.format.data import read_fibres, read_frames, read_polygons
-from husp.cases.format.fields import Fields, matrix4, parse_json, probe_pose, span
-from husp.cases.format.model import (
-    AXIS_WORDS,
-    FORMAT_VERSION,
-    MAX_LABEL,
-    SIDES,
-    STRUCTURE_KINDS,
-    Case,
-    PadMapping,
-    ProbeGeometry,
-    Structure,
-    Target,
-    Teaching,
-)
+from husp.cases.format.fields import Fields, parse_json
+from husp.cases.format.model import Case
 from husp.cases.volume import read_nrrd_member
-
-MANIFEST = "case.json"
-_ID_RE = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")
-_COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
-
-
-def _axis_words(pad_f: Fields) -> dict[str, str] | None:
-    """pad.axis_words: optional; if given, all four words, each a short non-empty string."""
-    w = pad_f.obj_("axis_words", required=False)
-    if w is None:
-        return None
-    extra = sorted(set(w.obj) - set(AXIS_WORDS))
-    if extra:
-        raise w.err(extra[0], f"unknown key (allowed: {', '.join(AXIS_WORDS)})")
-    words = {k: w.str(k) for k in AXIS_WORDS}
-    for k, v in words.items():
-        if len(v) > 60 or not v.isprintable():
-            raise w.err(k, "must be a short phrase (at most 60 printable characters)")
-    return words
-
-
-def _member(files: CaseFiles, f: Fields, key: str, required: bool = True) -> str | None:
-    """A file named by the manifest: relative, inside the case, a regular file."""
-    rel = f.str(key, required=required, default="") if required or f.has(key) else ""
-    if not rel:
-        return None
-    clean = check_relpath(rel)
-    if clean is None:
-        raise f.err(key, f"must be a path relative to the case directory, got {rel!r}")
-    problem = files.problem(clean)
-    if problem == "not found in the case":
-        raise f.err(key, f"file {rel!r} not found in the case")
-    if problem is not None:
-        raise f.err(key, f"file {rel!r} {problem}")
-    return clean
 
 
 def load_case(path: str | Path) -> Case:
@@ -88,147 +41,41 @@ def _load(path: Path, data: bool) -> Case:
     return case
 
 
-def _load_files(files: CaseFiles, shown: Path, data: bool = True) -> Case:
+def _read_manifest(files: CaseFiles, shown: Path) -> Fields:
     problem = files.problem(MANIFEST)
     if problem == "not found in the case":
         raise CaseError(str(shown / MANIFEST), None, "not found: a case needs a case.json")
     if problem is not None:
         raise CaseError(MANIFEST, None, problem)
     raw = parse_json(files.read(MANIFEST, MAX_TEXT_BYTES), MANIFEST)
-    m = Fields(MANIFEST, raw)
+    return Fields(MANIFEST, raw)
 
-    version = m.get("format_version")
-    if not isinstance(version, int) or isinstance(version, bool):
-        raise m.err("format_version", "must be an integer")
-    if version > FORMAT_VERSION or version < 1:
-        raise m.err(
-            "format_version", f"{version} is not supported (this reader: 1..{FORMAT_VERSION})"
-        )
 
-    case_id = m.str("id")
-    if not _ID_RE.fullmatch(case_id) or len(case_id) > 200:
-        raise m.err("id", "must be lower-case letters, digits, '_', '-', '.'")
-    side = m.str("side")
-    if side not in SIDES:
-        raise m.err("side", f"must be one of {', '.join(SIDES)}")
+def _load_files(files: CaseFiles, shown: Path, data: bool = True) -> Case:
+    m = _read_manifest(files, shown)
+    case_id, side = mf.read_header(m)
+    pad = mf.read_pad(m)
+    probe = mf.read_probe(m)
+    src = mf.read_image_source(files, m)
+    path = src.paths
 
-    pad_f = m.obj_("pad")
-    pad = PadMapping(
-        pad_to_recording=matrix4(pad_f, "pad_to_recording"),
-        x_range_mm=span(pad_f, "x_range_mm"),
-        y_range_mm=span(pad_f, "y_range_mm"),
-        axis_words=_axis_words(pad_f),
-    )
-    probe_f = m.obj_("probe")
-    probe = ProbeGeometry(
-        width_mm=probe_f.num("width_mm", positive=True),
-        depth_mm=probe_f.num("depth_mm", positive=True),
-        mm_per_px=probe_f.num("mm_per_px", positive=True),
-    )
-    # compared as floats first: a tiny mm_per_px must not overflow int(round(...))
-    if probe.width_mm / probe.mm_per_px > 4095 or probe.depth_mm / probe.mm_per_px > 4095:
-        raise probe_f.err("mm_per_px", "gives an image larger than 4096 px")
-
-    src = m.obj_("image_source")
-    frames_path = _member(files, src, "frames", required=False)
-    volume_path = _member(files, src, "volume", required=False)
-    labels_path = _member(files, src, "labels", required=False)
-    polygons_path = _member(files, src, "polygons", required=False)
-    fibres_path = _member(files, src, "fibres", required=False)
-    if frames_path is None and volume_path is None:
-        raise src.err("frames", "a case needs frames, a volume, or both")
-    preferred = src.str("preferred", required=False, default="")
-    if not preferred:
-        preferred = "reslice" if volume_path is not None else "frame"
-    if preferred not in ("frame", "reslice"):
-        raise src.err("preferred", "must be 'frame' or 'reslice'")
-    if preferred == "reslice" and volume_path is None:
-        raise src.err("preferred", "'reslice' needs a volume")
-    if preferred == "frame" and frames_path is None:
-        raise src.err("preferred", "'frame' needs frames")
-
-    if fibres_path is not None and labels_path is None:
-        raise src.err("fibres", "needs image_source.labels (which pixels are fibrous)")
     frames = volume = labels = fibres = None
     if data:
-        frames = read_frames(files, frames_path) if frames_path else None
-        volume = read_nrrd_member(files, volume_path) if volume_path else None
-        labels = read_nrrd_member(files, labels_path) if labels_path else None
+        frames = read_frames(files, path["frames"]) if path["frames"] else None
+        volume = read_nrrd_member(files, path["volume"]) if path["volume"] else None
+        labels = read_nrrd_member(files, path["labels"]) if path["labels"] else None
         if labels is not None and not np.issubdtype(labels.data.dtype, np.integer):
-            raise CaseError(labels_path, "type", "a label volume must hold integers")
-        fibres = read_fibres(files, fibres_path) if fibres_path else None
+            raise CaseError(path["labels"], "type", "a label volume must hold integers")
+        fibres = read_fibres(files, path["fibres"]) if path["fibres"] else None
 
-    structures = []
-    names = set()
-    for i in range(len(m.list("structures"))):
-        s = m.child("structures", i)
-        name = s.str("name")
-        if name in names:
-            raise s.err("name", f"duplicate structure name {name!r}")
-        names.add(name)
-        kind = s.str("kind")
-        if kind not in STRUCTURE_KINDS:
-            raise s.err("kind", f"must be one of {', '.join(STRUCTURE_KINDS)}")
-        colour = s.str("colour")
-        if not _COLOUR_RE.match(colour):
-            raise s.err("colour", "must be '#rrggbb'")
-        label = s.get("label", required=False)
-        if label is not None:
-            if isinstance(label, bool) or not isinstance(label, int) or not 0 < label <= MAX_LABEL:
-                raise s.err("label", f"must be an integer 1 .. {MAX_LABEL} (0 is background)")
-            if labels_path is None:
-                raise s.err("label", "needs image_source.labels (a label volume)")
-            if labels is not None and label > np.iinfo(labels.data.dtype).max:
-                raise s.err("label", f"does not fit the label volume's {labels.data.dtype}")
-            if any(x.label == label for x in structures):
-                raise s.err("label", f"label {label} is used by two structures")
-        structures.append(
-            Structure(name, kind, colour, label, s.str("description", required=False))
-        )
-
+    structures = mf.read_structures(m, path["labels"], labels)
+    names = {s.name for s in structures}
     polygons = None
-    if data and polygons_path:
-        polygons = read_polygons(files, polygons_path, names, frames)
-
-    targets = []
-    ids = set()
-    for i in range(len(m.list("targets"))):
-        t = m.child("targets", i)
-        tid = t.str("id")
-        if tid in ids:
-            raise t.err("id", f"duplicate target id {tid!r}")
-        ids.add(tid)
-        req = t.list("required_structures", required=False)
-        for j, n in enumerate(req):
-            if not isinstance(n, str) or n not in names:
-                raise CaseError(
-                    MANIFEST,
-                    f"{t.path}.required_structures[{j}]",
-                    f"unknown structure {n!r}",
-                )
-        pose = probe_pose(t.obj_("pose"))
-        targets.append(
-            Target(
-                id=tid,
-                title=t.str("title"),
-                pose=pose,
-                tolerance_mm=t.num("tolerance_mm", positive=True),
-                tolerance_deg=t.num("tolerance_deg", positive=True),
-                required_structures=list(req),
-                description=t.str("description", required=False),
-            )
-        )
-
-    te = m.obj_("teaching")
-    teaching = Teaching(
-        anatomy=_read_text(files, te, "anatomy"),
-        reading=_read_text(files, te, "reading"),
-        mistakes=_read_text(files, te, "mistakes"),
-    )
-
-    prov = m.get("provenance", required=False, default={})
-    if not isinstance(prov, dict):
-        raise m.err("provenance", "must be an object")
+    if data and path["polygons"]:
+        polygons = read_polygons(files, path["polygons"], names, frames)
+    targets = mf.read_targets(m, names)
+    teaching = mf.read_teaching(files, m)
+    provenance = mf.read_provenance(m)
 
     return Case(
         id=case_id,
@@ -245,19 +92,8 @@ def _load_files(files: CaseFiles, shown: Path, data: bool = True) -> Case:
         labels=labels,
         polygons=polygons,
         fibres=fibres,
-        preferred_source=preferred,
+        preferred_source=src.preferred,
         description=m.str("description", required=False),
-        provenance=prov,
+        provenance=provenance,
         path=shown,
     )
-
-
-def _read_text(files: CaseFiles, f: Fields, key: str) -> str:
-    rel = _member(files, f, key)
-    try:
-        text = files.read(rel, MAX_TEXT_BYTES).decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise f.err(key, f"{rel} is not UTF-8 text") from e
-    if not text.strip():
-        raise f.err(key, f"{rel} is empty")
-    return text

@@ -11,8 +11,10 @@ from pathlib import Path
 import numpy as np
 
 from husp.cases.errors import CaseError
-from husp.cases.format.load import MANIFEST, load_case
-from husp.cases.format.model import FORMAT_VERSION, Case
+from husp.cases.files import MANIFEST
+from husp.cases.format.layout import SOURCE_FILES, TEACHING_FILES
+from husp.cases.format.load import load_case
+from husp.cases.format.model import FORMAT_VERSION, Case, Fibres, Frames
 from husp.cases.volume import write_nrrd_volume
 
 
@@ -56,16 +58,9 @@ def _umask() -> int:
 def case_manifest(case: Case) -> dict:
     """The case.json content for `case` (file names as save_case writes them)."""
     src: dict = {"preferred": case.preferred_source}
-    if case.frames is not None:
-        src["frames"] = "frames.npz"
-    if case.volume is not None:
-        src["volume"] = "volume.nrrd"
-    if case.labels is not None:
-        src["labels"] = "labels.nrrd"
-    if case.polygons is not None:
-        src["polygons"] = "polygons.json"
-    if case.fibres is not None:
-        src["fibres"] = "fibres.npz"
+    for f in SOURCE_FILES:
+        if getattr(case, f.key) is not None:
+            src[f.key] = f.name
     return {
         "format_version": FORMAT_VERSION,
         "id": case.id,
@@ -100,51 +95,61 @@ def case_manifest(case: Case) -> dict:
             for s in case.structures
         ],
         "targets": [t.as_dict() for t in case.targets],
-        "teaching": {
-            "anatomy": "teaching/anatomy.md",
-            "reading": "teaching/reading.md",
-            "mistakes": "teaching/mistakes.md",
-        },
+        "teaching": {f.key: f.name for f in TEACHING_FILES},
         "provenance": case.provenance,
     }
 
 
 def _write_dir(case: Case, d: Path) -> None:
-    (d / "teaching").mkdir(parents=True, exist_ok=True)
-    for key in ("anatomy", "reading", "mistakes"):
-        (d / "teaching" / f"{key}.md").write_text(getattr(case.teaching, key), encoding="utf-8")
-    if case.frames is not None:
-        f = case.frames
-        arrays = {
-            "pixels": np.ascontiguousarray(f.pixels, dtype=np.uint8),
-            "image_to_recording": np.asarray(f.image_to_recording, dtype=np.float64),
-        }
-        if f.timestamps_s is not None:
-            arrays["timestamps_s"] = np.asarray(f.timestamps_s, dtype=np.float64)
-        if f.source_index is not None:
-            arrays["source_index"] = np.asarray(f.source_index, dtype=np.int64)
-        with open(d / "frames.npz", "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-    if case.volume is not None:
-        write_nrrd_volume(d / "volume.nrrd", case.volume)
-    if case.labels is not None:
-        write_nrrd_volume(d / "labels.nrrd", case.labels)
-    if case.fibres is not None:
-        fb = case.fibres
-        with open(d / "fibres.npz", "wb") as fh:
-            np.savez_compressed(
-                fh,
-                direction=np.ascontiguousarray(fb.direction, dtype=np.int8),
-                index_to_recording=np.asarray(fb.index_to_recording, dtype=np.float64),
-                dynamic_range_db=np.float64(fb.dynamic_range_db),
-            )
-    if case.polygons is not None:
-        poly = {
-            "frames": {
-                str(k): {n: [np.asarray(a).tolist() for a in lines] for n, lines in v.items()}
-                for k, v in case.polygons.items()
-            }
-        }
-        (d / "polygons.json").write_text(json.dumps(poly), encoding="utf-8")
+    for f in TEACHING_FILES:
+        (d / f.name).parent.mkdir(parents=True, exist_ok=True)
+        (d / f.name).write_text(getattr(case.teaching, f.key), encoding="utf-8")
+    for f in SOURCE_FILES:
+        value = getattr(case, f.key)
+        if value is not None:
+            _WRITERS[f.key](d / f.name, value)
     text = json.dumps(case_manifest(case), indent=2, ensure_ascii=False)
     (d / MANIFEST).write_text(text + "\n", encoding="utf-8")
+
+
+def _write_frames(path: Path, f: Frames) -> None:
+    arrays = {
+        "pixels": np.ascontiguousarray(f.pixels, dtype=np.uint8),
+        "image_to_recording": np.asarray(f.image_to_recording, dtype=np.float64),
+    }
+    if f.timestamps_s is not None:
+        arrays["timestamps_s"] = np.asarray(f.timestamps_s, dtype=np.float64)
+    if f.source_index is not None:
+        arrays["source_index"] = np.asarray(f.source_index, dtype=np.int64)
+    with open(path, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def _write_fibres(path: Path, fb: Fibres) -> None:
+    with open(path, "wb") as fh:
+        np.savez_compressed(
+            fh,
+            direction=np.ascontiguousarray(fb.direction, dtype=np.int8),
+            index_to_recording=np.asarray(fb.index_to_recording, dtype=np.float64),
+            dynamic_range_db=np.float64(fb.dynamic_range_db),
+        )
+
+
+def _write_polygons(path: Path, polygons: dict) -> None:
+    poly = {
+        "frames": {
+            str(k): {n: [np.asarray(a).tolist() for a in lines] for n, lines in v.items()}
+            for k, v in polygons.items()
+        }
+    }
+    path.write_text(json.dumps(poly), encoding="utf-8")
+
+
+#: how each file of image_source (layout.SOURCE_FILES) is written
+_WRITERS = {
+    "frames": _write_frames,
+    "volume": write_nrrd_volume,
+    "labels": write_nrrd_volume,
+    "polygons": _write_polygons,
+    "fibres": _write_fibres,
+}
