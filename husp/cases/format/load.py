@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from husp.cases.errors import CaseError
-from husp.cases.files import MANIFEST, MAX_TEXT_BYTES, CaseFiles, open_case_files
+from husp.cases.files import CaseFiles, open_case_files
 from husp.cases.format import manifest as mf
 from husp.cases.format.data import read_fibres, read_frames, read_polygons
-from husp.cases.format.fields import Fields, parse_json
 from husp.cases.format.model import Case
 from husp.cases.volume import read_nrrd_member
 
@@ -41,18 +40,8 @@ def _load(path: Path, data: bool) -> Case:
     return case
 
 
-def _read_manifest(files: CaseFiles, shown: Path) -> Fields:
-    problem = files.problem(MANIFEST)
-    if problem == "not found in the case":
-        raise CaseError(str(shown / MANIFEST), None, "not found: a case needs a case.json")
-    if problem is not None:
-        raise CaseError(MANIFEST, None, problem)
-    raw = parse_json(files.read(MANIFEST, MAX_TEXT_BYTES), MANIFEST)
-    return Fields(MANIFEST, raw)
-
-
 def _load_files(files: CaseFiles, shown: Path, data: bool = True) -> Case:
-    m = _read_manifest(files, shown)
+    m = mf.read_manifest(files, shown)
     case_id, side = mf.read_header(m)
     pad = mf.read_pad(m)
     probe = mf.read_probe(m)

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from husp.cases.errors import CaseError
 from husp.cases.files import MANIFEST, MAX_TEXT_BYTES, CaseFiles, check_relpath
-from husp.cases.format.fields import Fields, matrix4, probe_pose, span
+from husp.cases.format.fields import Fields, matrix4, parse_json, probe_pose, span
 from husp.cases.format.layout import SOURCE_FILES, TEACHING_FILES
 from husp.cases.format.model import (
     AXIS_WORDS,
@@ -30,6 +31,17 @@ from husp.cases.volume import Volume
 
 _ID_RE = re.compile(r"^[a-z0-9][a-z0-9_.-]*$")
 _COLOUR_RE = re.compile(r"^#[0-9a-fA-F]{6}$")
+
+
+def read_manifest(files: CaseFiles, shown: Path) -> Fields:
+    """case.json itself: present, a regular file, strict JSON holding an object."""
+    problem = files.problem(MANIFEST)
+    if problem == "not found in the case":
+        raise CaseError(str(shown / MANIFEST), None, "not found: a case needs a case.json")
+    if problem is not None:
+        raise CaseError(MANIFEST, None, problem)
+    raw = parse_json(files.read(MANIFEST, MAX_TEXT_BYTES), MANIFEST)
+    return Fields(MANIFEST, raw)
 
 
 def member(files: CaseFiles, f: Fields, key: str, required: bool = True) -> str | None:
