@@ -91,25 +91,25 @@ def test_frames_follow_the_pose_with_contours_and_the_target_box(tmp_path):
                         meta, img = await next_frame(ws, meta["seq"])
                     g = hub.library.get("tiny").case.probe
                     assert img.shape == (g.height_px, g.width_px)
-                    assert meta["target"]["state"] == "green", meta["target"]
+                    assert meta["target"]["state"] == "at", meta["target"]
                     assert [c["name"] for c in meta["contours"]] == ["nerve"]
                     assert meta["target"]["box"] is not None
                     at_target = img.copy()
                     # 1.5 tolerances away: close; far away: red
                     await send(json.dumps({"type": "pad", "x_mm": 1.5, "y_mm": 0.0}))
                     meta, img = await next_frame(ws, meta["seq"])
-                    assert meta["target"]["state"] == "yellow"
+                    assert meta["target"]["state"] == "close"
                     assert meta["target"]["delta"]["x_mm"] == -3.0
                     assert not np.array_equal(img, at_target)  # the image moved with the probe
                     await send(json.dumps({"type": "pad", "x_mm": -1.5, "y_mm": 12.0}))
                     meta, img = await next_frame(ws, meta["seq"])
-                    assert meta["target"]["state"] == "red"
+                    assert meta["target"]["state"] == "far"
                     # contours off: none sent
                     await send(json.dumps({"type": "options", "contours": False}))
                     await send(json.dumps({"type": "pad", "x_mm": -1.5, "y_mm": 0.0}))
                     meta, img = await next_frame(ws, meta["seq"])
                     while meta["pose"]["y_mm"] != 0.0 or "contours" in meta:
                         meta, img = await next_frame(ws, meta["seq"])
-                    assert meta["target"]["state"] == "green"
+                    assert meta["target"]["state"] == "at"
 
     run(go())

@@ -1,13 +1,11 @@
 """Every JSON shape the server sends, built from the domain objects (docs/architecture.md,
 "Server API"): the WebSocket messages, the frames' JSON header and the HTTP answers.
 
-One spelling per field on the wire. The names the domain objects use differ in two places,
-and this module is the only one that knows it:
-- a contour (husp.cases.contours.Contour: structure, kind, colour, polylines) is sent as
-  {name, kind, color, paths} — the page's reader (web/src) takes that spelling;
-- a target check's state (husp.cases.engine.TargetCheck.state: at, close, far) is sent as
-  the box's colour: green, yellow, red (TARGET_STATE).
-Structures and anatomy meshes keep the case format's `colour` (docs/case-format.md).
+One spelling per field, the domain's: a contour (husp.cases.contours.Contour) is sent as
+{name, kind, colour, polylines} (its `structure` is the structure's `name`), structures and
+anatomy meshes keep the case format's `colour` (docs/case-format.md), and a target check's
+state is the engine's `at`, `close` or `far` (husp.cases.engine.TargetCheck; the page
+colours the box green, yellow or red from it).
 """
 
 import dataclasses
@@ -20,10 +18,6 @@ PROTOCOL_VERSION = 1
 
 #: the message types the server sends (`frame` is the JSON header of a binary frame)
 SENT_TYPES = ("hello", "cases", "status", "pose", "frame", "pong", "case", "error")
-
-#: TargetCheck.state -> the wire's target state (the box's colour)
-TARGET_STATE = {"at": "green", "close": "yellow", "far": "red"}
-
 
 def message(kind: str, **fields) -> dict:
     """A message of one of SENT_TYPES (a new type must be added there, and to the doc)."""
@@ -113,8 +107,8 @@ def contour(c) -> dict:
     return {
         "name": c.structure,
         "kind": c.kind,
-        "color": c.colour,
-        "paths": [np.asarray(p).round(1).tolist() for p in c.polylines],
+        "colour": c.colour,
+        "polylines": [np.asarray(p).round(1).tolist() for p in c.polylines],
     }
 
 
@@ -124,7 +118,7 @@ def target(t, check, pp, box: list | None, plane: list) -> dict:
     return {
         "id": t.id,
         "name": t.title,
-        "state": TARGET_STATE[check.state],
+        "state": check.state,
         "distance_mm": round(float(check.distance_mm), 2),
         "angle_deg": round(float(check.angle_deg), 2),
         "tolerance": {"position_mm": t.tolerance_mm, "angle_deg": t.tolerance_deg},

@@ -297,7 +297,7 @@ function renderPad(): void {
   pad.scene = {
     bounds: padMouse.bounds,
     probe: { x: outbox.pad?.[0] ?? p?.x_mm ?? 0, y: outbox.pad?.[1] ?? p?.y_mm ?? 0, yaw: p?.yaw_deg ?? 0 },
-    target: tinfo && tp ? { x: tp.x_mm, y: tp.y_mm, yaw: tp.yaw_deg ?? 0, state: t?.state ?? "red", tolDeg: tinfo.tolerance_deg } : null,
+    target: tinfo && tp ? { x: tp.x_mm, y: tp.y_mm, yaw: tp.yaw_deg ?? 0, state: t?.state ?? "far", tolDeg: tinfo.tolerance_deg } : null,
     footprintMm: info.probe.width_mm,
     showPath: state.showPath,
     region: `${info.body_region}${info.side !== "none" ? " (" + info.side + ")" : ""}`,

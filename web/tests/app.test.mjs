@@ -120,13 +120,13 @@ test("the box turns green at the target pose and red away from it", async () => 
   const t = info.targets[0];
   await turnTo(t.pose.roll_deg ?? 0, t.pose.pitch_deg ?? 0, t.pose.yaw_deg ?? 0);
   await clickPad(t.pose.x_mm, t.pose.y_mm);
-  await until("the green box", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "green", 30000);
+  await until("the green box", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "at", 30000);
   assert.match(await page.textContent("[data-testid=target-badge]"), /On target/);
   await shot("03-at-target-green.png");
   const [y0, y1] = info.pad.y_range_mm;
   const far = Math.abs(y1 - t.pose.y_mm) > Math.abs(y0 - t.pose.y_mm) ? y1 : y0;
   await clickPad(t.pose.x_mm, far);
-  await until("the red box", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "red");
+  await until("the red box", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "far");
   const steps = await page.textContent("[data-testid=steps]");
   assert.match(steps, /Slide/, "the path does not say where to slide");
   const w = info.pad.axis_words; // the case's words for the pad's directions (case.json), not a table in the app
@@ -136,7 +136,7 @@ test("the box turns green at the target pose and red away from it", async () => 
   );
   await shot("04-away-red.png");
   await clickPad(t.pose.x_mm, t.pose.y_mm);
-  await until("green again", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "green", 30000);
+  await until("green again", async () => (await page.getAttribute("[data-testid=target-badge]", "data-state")) === "at", 30000);
 });
 
 test("desk mouse: with the virtual probe, counts -> mm by the CPI, not turned by the probe's yaw, kept on the pad", async () => {

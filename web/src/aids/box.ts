@@ -2,19 +2,20 @@
 // required structures (or the whole image while they are out of view) in the state's
 // colour — green at the target, yellow close, red far. The state and the thresholds are
 // the server's (husp.cases.engine.check_target: within the case's tolerance_mm and
-// tolerance_deg with the structures in view = green; within 3x both = yellow).
+// tolerance_deg with the structures in view = at; within 3x both = close; else far).
 
 import type { TargetState } from "../net/messages";
 import type { Rect } from "./contours";
 
-export const BOX_COLOURS: Record<string, string> = {
-  green: "#35d07f",
-  yellow: "#f5c542",
-  red: "#ff5a5a",
+/** The one place a target state gets its colour (box, pad footprint, 3D outline). */
+export const STATE_COLOURS: Record<TargetState["state"], string> = {
+  at: "#35d07f",
+  close: "#f5c542",
+  far: "#ff5a5a",
 };
 
 export function drawTargetBox(c: CanvasRenderingContext2D, t: TargetState, r: Rect, sx: number, sy: number): void {
-  const colour = BOX_COLOURS[t.state] ?? "#fff";
+  const colour = STATE_COLOURS[t.state] ?? "#fff";
   c.strokeStyle = colour;
   c.lineWidth = 3;
   if (t.box) {

@@ -23,9 +23,9 @@ export function drawContours(
   };
   const labels: { ct: Contour; path: number[][] }[] = [];
   for (const ct of contours) {
-    c.strokeStyle = ct.color;
+    c.strokeStyle = ct.colour;
     let best: number[][] | null = null;
-    for (const path of ct.paths) {
+    for (const path of ct.polylines) {
       if (path.length < 2) continue;
       c.beginPath();
       path.forEach(([x, y], i) => {
@@ -66,7 +66,7 @@ export function drawContours(
       placed.push(box);
       c.fillStyle = "rgba(0,0,0,0.6)";
       c.fillRect(box[0], box[1], tw, 15);
-      c.fillStyle = ct.color;
+      c.fillStyle = ct.colour;
       c.fillText(ct.name, px, py);
       break;
     }

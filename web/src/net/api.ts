@@ -20,7 +20,7 @@ export async function fetchAnatomy(id: string): Promise<AnatomyMesh[] | null> {
   const meshes: AnatomyMesh[] = [];
   for (const m of index.meshes) {
     const r = await fetch(`${caseUrl(id)}/${m.url}`);
-    if (r.ok) meshes.push({ name: m.name, kind: m.kind, color: m.colour, data: await r.arrayBuffer() });
+    if (r.ok) meshes.push({ name: m.name, kind: m.kind, colour: m.colour, data: await r.arrayBuffer() });
   }
   return meshes;
 }

@@ -100,9 +100,9 @@ export interface PoseMessage {
 export interface Contour {
   name: string;
   kind: string;
-  color: string;
+  colour: string;
   /** closed polylines in image pixels [[col,row],...] */
-  paths: number[][][];
+  polylines: number[][][];
 }
 
 /** Signed errors from the pose to the target: what remains to do. */
@@ -122,7 +122,8 @@ export interface Tolerance {
 export interface TargetState {
   id: string;
   name: string;
-  state: "green" | "yellow" | "red";
+  /** the engine's: at the target, close (within 3x the tolerances), far */
+  state: "at" | "close" | "far";
   distance_mm: number;
   angle_deg: number;
   tolerance: Tolerance;

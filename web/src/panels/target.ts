@@ -5,7 +5,7 @@ import type { CaseTarget, Pose, TargetState } from "../net/messages";
 import { pathSteps, wrapDeg, type PadWords } from "../aids/path";
 import { byId, h } from "./dom";
 
-const WORD = { green: "On target", yellow: "Close", red: "Far" };
+const WORD = { at: "On target", close: "Close", far: "Far" };
 
 export class TargetPanel {
   private badge = byId("target-badge");

@@ -5,11 +5,13 @@
 import * as THREE from "three";
 import { GLTFLoader } from "three/examples/jsm/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+import { STATE_COLOURS } from "../aids/box";
+import type { TargetState } from "../net/messages";
 
 export interface AnatomyMesh {
   name: string;
   kind: string;
-  color: string;
+  colour: string;
   data: ArrayBuffer;
 }
 
@@ -250,7 +252,7 @@ export class Body3DView {
       const geom = decodeMesh(am.data);
       const style = KIND_STYLE[am.kind] ?? { opacity: 0.6 };
       const mat = new THREE.MeshStandardMaterial({
-        color: new THREE.Color(am.color),
+        color: new THREE.Color(am.colour),
         roughness: 0.6,
         transparent: style.opacity < 1,
         opacity: style.opacity,
@@ -320,7 +322,7 @@ export class Body3DView {
     corners.forEach((c, i) => pos.setXYZ(i, c[0], c[1], c[2]));
     pos.needsUpdate = true;
     this.target.computeLineDistances();
-    const colour = { green: 0x35d07f, yellow: 0xf5c542, red: 0xff5a5a }[state] ?? 0xffffff;
+    const colour = parseInt((STATE_COLOURS[state as TargetState["state"]] ?? "#ffffff").slice(1), 16);
     (this.target.material as THREE.LineDashedMaterial).color.setHex(colour);
     this.target.visible = true;
     if (live && showPath) {

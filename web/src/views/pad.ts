@@ -4,6 +4,8 @@
 
 import type { PadBounds } from "../input/padmouse";
 import type { PadWords } from "../aids/path";
+import { STATE_COLOURS } from "../aids/box";
+import type { TargetState } from "../net/messages";
 
 export interface PadScene {
   bounds: PadBounds;
@@ -14,8 +16,6 @@ export interface PadScene {
   region: string;
   words: PadWords;
 }
-
-const COLOURS: Record<string, string> = { green: "#35d07f", yellow: "#f5c542", red: "#ff5a5a" };
 
 type Mapping = {
   k: number;
@@ -137,7 +137,7 @@ export class PadView {
     c.fillText(bare(s.words.minus_y), 0, 0);
     c.restore();
     if (s.target) {
-      const col = COLOURS[s.target.state] ?? "#fff";
+      const col = STATE_COLOURS[s.target.state as TargetState["state"]] ?? "#fff";
       this.footprint(m, s.target.x, s.target.y, s.target.yaw, s.footprintMm, col, true);
       if (s.showPath) this.path(m, s, col);
     }
