@@ -19,6 +19,7 @@ PROTOCOL_VERSION = 1
 #: the message types the server sends (`frame` is the JSON header of a binary frame)
 SENT_TYPES = ("hello", "cases", "status", "pose", "frame", "pong", "case", "error")
 
+
 def message(kind: str, **fields) -> dict:
     """A message of one of SENT_TYPES (a new type must be added there, and to the doc)."""
     if kind not in SENT_TYPES:
