@@ -4,11 +4,11 @@ generous bound."""
 
 import numpy as np
 import pytest
-from conftest import require_shared
 
 from husp.accuracy import broad, peers
 from husp.accuracy.evaluate import evaluate
 from husp.accuracy.resample import make_stream
+from tests.conftest import require_shared
 
 TRIAL = "02_undisturbed_slow_rotation_B.hdf5"
 

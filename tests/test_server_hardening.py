@@ -18,16 +18,12 @@ import aiohttp
 import numpy as np
 import pytest
 from serial.tools.list_ports_common import ListPortInfo
-from server_helpers import running_server
-from test_server_serial import FakeLine, attitude, wait_until
 
 from husp.probe import wire
 from husp.server.frames import decode_frame, encode_frame
 from husp.server.jsonsafe import dumps
-
-
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 60))
+from tests.serial_helpers import FakeLine, attitude, wait_until
+from tests.server_helpers import running_server
 
 
 def strict_json(text):
@@ -39,54 +35,48 @@ def strict_json(text):
     return json.loads(text, parse_constant=refuse)
 
 
-def test_a_cross_site_post_changes_nothing(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            hub.latency_ms.extend([10.0, 20.0])
-            host = url.removeprefix("http://")
-            for origin in ("http://evil.example", "null", f"http://{host}.evil.example"):
-                async with s.post(url + "/api/latency", headers={"Origin": origin}) as r:
-                    assert r.status == 403, origin
-            assert len(hub.latency_ms) == 2  # not reset
-            async with s.get(url + "/api/latency", headers={"Origin": "http://evil.example"}) as r:
-                assert r.status == 200  # reading is harmless (and the browser hides it)
-            async with s.post(url + "/api/latency", headers={"Origin": f"http://{host}"}) as r:
-                assert r.status == 200
-            assert len(hub.latency_ms) == 0
-
-    run(go())
+async def test_a_cross_site_post_changes_nothing(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        hub.latency_ms.extend([10.0, 20.0])
+        host = url.removeprefix("http://")
+        for origin in ("http://evil.example", "null", f"http://{host}.evil.example"):
+            async with s.post(url + "/api/latency", headers={"Origin": origin}) as r:
+                assert r.status == 403, origin
+        assert len(hub.latency_ms) == 2  # not reset
+        async with s.get(url + "/api/latency", headers={"Origin": "http://evil.example"}) as r:
+            assert r.status == 200  # reading is harmless (and the browser hides it)
+        async with s.post(url + "/api/latency", headers={"Origin": f"http://{host}"}) as r:
+            assert r.status == 200
+        assert len(hub.latency_ms) == 0
 
 
-def test_a_flooding_client_is_slowed_and_the_others_keep_their_share(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            hub.message_rate, hub.message_burst = 200.0, 20
-            ws_url = url.replace("http", "ws") + "/ws"
-            async with s.ws_connect(ws_url) as flood, s.ws_connect(ws_url) as other:
-                pongs = 0
+async def test_a_flooding_client_is_slowed_and_the_others_keep_their_share(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        hub.message_rate, hub.message_burst = 200.0, 20
+        ws_url = url.replace("http", "ws") + "/ws"
+        async with s.ws_connect(ws_url) as flood, s.ws_connect(ws_url) as other:
+            pongs = 0
 
-                async def count():
-                    nonlocal pongs
-                    async for msg in flood:
-                        pongs += json.loads(msg.data)["type"] == "pong"
+            async def count():
+                nonlocal pongs
+                async for msg in flood:
+                    pongs += json.loads(msg.data)["type"] == "pong"
 
-                counter = asyncio.create_task(count())
-                ping = json.dumps({"type": "ping", "t_page_ms": 0})
-                t0 = time.monotonic()
-                await asyncio.gather(*(flood.send_str(ping) for _ in range(400)))
-                # the other page is answered at once, not after the flood
-                await other.send_str(ping)
-                while json.loads((await other.receive(timeout=5)).data)["type"] != "pong":
-                    pass
-                await asyncio.sleep(max(0.0, 0.5 - (time.monotonic() - t0)))
-                # half a second: about burst + rate * 0.5 = 120 handled, not all 400
-                assert pongs < 250, pongs
-                counter.cancel()
-
-    run(go())
+            counter = asyncio.create_task(count())
+            ping = json.dumps({"type": "ping", "t_page_ms": 0})
+            t0 = time.monotonic()
+            await asyncio.gather(*(flood.send_str(ping) for _ in range(400)))
+            # the other page is answered at once, not after the flood
+            await other.send_str(ping)
+            while json.loads((await other.receive(timeout=5)).data)["type"] != "pong":
+                pass
+            await asyncio.sleep(max(0.0, 0.5 - (time.monotonic() - t0)))
+            # half a second: about burst + rate * 0.5 = 120 handled, not all 400
+            assert pongs < 250, pongs
+            counter.cancel()
 
 
-def test_rejected_messages_do_not_flood_the_log(tmp_path, caplog):
+async def test_rejected_messages_do_not_flood_the_log(tmp_path, caplog):
     async def go():
         async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
             async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
@@ -97,7 +87,7 @@ def test_rejected_messages_do_not_flood_the_log(tmp_path, caplog):
             return hub.rejected
 
     with caplog.at_level(logging.WARNING, logger="husp.server"):
-        rejected = run(go())
+        rejected = await go()
     assert rejected == 2000  # every one counted ...
     lines = [r for r in caplog.records if "rejected message" in r.getMessage()]
     assert 1 <= len(lines) <= 12  # ... but only a few logged
@@ -115,31 +105,28 @@ def test_non_finite_numbers_never_reach_the_page_json():
     assert decode_frame(data)[0]["width"] == 3
 
 
-def test_a_hello_with_a_nan_sample_rate_keeps_the_status_valid(tmp_path):
+async def test_a_hello_with_a_nan_sample_rate_keeps_the_status_valid(tmp_path):
     line = FakeLine(tmp_path / "probe")
 
-    async def go():
-        async with (
-            running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
-            aiohttp.ClientSession() as s,
-        ):
-            await wait_until(lambda: hub.source._ser is not None)
-            line.send(wire.Hello(serial="nan-probe", sample_rate_hz=math.nan))
-            line.send(attitude(1.0, 2.0, 3.0))
-            await wait_until(lambda: hub.source.hello is not None)
-            async with s.get(url + "/api/status") as r:
-                st = strict_json(await r.text())
-            assert st["source"]["state"] == "connected"
-            assert st["source"]["probe"]["sample_rate_hz"] is None
-            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                for _ in range(3):  # hello, status, pose: all valid JSON
-                    strict_json((await ws.receive(timeout=5)).data)
-            line.unplug()
-            await wait_until(lambda: hub.source.state == "disconnected")
-            async with s.get(url + "/api/status") as r:
-                assert strict_json(await r.text())["source"]["state"] == "disconnected"
-
-    run(go())
+    async with (
+        running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
+        aiohttp.ClientSession() as s,
+    ):
+        await wait_until(lambda: hub.source._ser is not None)
+        line.send(wire.Hello(serial="nan-probe", sample_rate_hz=math.nan))
+        line.send(attitude(1.0, 2.0, 3.0))
+        await wait_until(lambda: hub.source.hello is not None)
+        async with s.get(url + "/api/status") as r:
+            st = strict_json(await r.text())
+        assert st["source"]["state"] == "connected"
+        assert st["source"]["probe"]["sample_rate_hz"] is None
+        async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+            for _ in range(3):  # hello, status, pose: all valid JSON
+                strict_json((await ws.receive(timeout=5)).data)
+        line.unplug()
+        await wait_until(lambda: hub.source.state == "disconnected")
+        async with s.get(url + "/api/status") as r:
+            assert strict_json(await r.text())["source"]["state"] == "disconnected"
 
 
 def test_the_scan_only_takes_usb_serial_ports():
@@ -157,7 +144,7 @@ def test_the_scan_only_takes_usb_serial_ports():
     assert not probe_like(port("/dev/ttyAMA0"))
 
 
-def test_a_port_is_listened_to_before_anything_is_written(tmp_path):
+async def test_a_port_is_listened_to_before_anything_is_written(tmp_path):
     """A port that has not sent a HUSP frame gets no command (a modem, a console); once it
     has, it is asked for its HELLO."""
     line = FakeLine(tmp_path / "port")
@@ -195,12 +182,12 @@ def test_a_port_is_listened_to_before_anything_is_written(tmp_path):
             await src.close()
 
     try:
-        run(go())
+        await go()
     finally:
         os.close(hold)
 
 
-def test_the_scan_writes_nothing_before_a_hello(tmp_path, monkeypatch):
+async def test_the_scan_writes_nothing_before_a_hello(tmp_path, monkeypatch):
     """--probe auto: the scan's ports are only listened to (the USB enumeration is
     replaced by the pty: there is no USB serial device here)."""
     from husp.server import serial_source
@@ -235,28 +222,25 @@ def test_the_scan_writes_nothing_before_a_hello(tmp_path, monkeypatch):
             await src.close()
 
     try:
-        run(go())
+        await go()
     finally:
         os.close(hold)
 
 
-def test_building_a_source_runs_off_the_event_loop(tmp_path):
+async def test_building_a_source_runs_off_the_event_loop(tmp_path):
     """A one-hour recording takes seconds to read: the pages must not freeze meanwhile."""
 
-    async def go():
-        async with running_server(tmp_path) as (url, hub):
-            threads = []
-            factory = hub.source_factory
+    async with running_server(tmp_path) as (url, hub):
+        threads = []
+        factory = hub.source_factory
 
-            def spy(*args):
-                threads.append(threading.current_thread())
-                return factory(*args)
+        def spy(*args):
+            threads.append(threading.current_thread())
+            return factory(*args)
 
-            hub.source_factory = spy
-            await hub.set_source("none")
-            assert threads and threads[0] is not threading.main_thread()
-
-    run(go())
+        hub.source_factory = spy
+        await hub.set_source("none")
+        assert threads and threads[0] is not threading.main_thread()
 
 
 def test_monitor_shows_an_unknown_mode_byte(tmp_path):

@@ -14,16 +14,12 @@ import time
 
 import aiohttp
 import pytest
-from server_helpers import running_server
 
 from husp.probe.virtual import huspd_path
+from tests.server_helpers import running_server
 
 HUSPD = huspd_path()
 needs_huspd = pytest.mark.skipif(not HUSPD.exists(), reason=f"{HUSPD} missing: make firmware")
-
-
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 90))
 
 
 def huspd_pids(parent: int | None = None) -> set[int]:
@@ -74,7 +70,7 @@ async def wait_status(session, url, pred, timeout=60.0) -> dict:
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 @pytest.mark.parametrize("source", ["none", "one-row-replay", "virtual"])
-def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
+async def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
     """(A replay of one row, what Rec writes after a single move, once spun the loop: the
     server then ignored both signals.) With the virtual probe, its huspd ends too."""
     if source == "virtual" and not HUSPD.exists():
@@ -109,7 +105,7 @@ def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
                 return time.monotonic() - t0
 
     try:
-        took = run(go())
+        took = await go()
         assert proc.poll() is not None, "husp serve still running 10 s after the signal"
         assert took < 5.0, f"husp serve took {took:.1f} s to stop"
         assert proc.returncode == 0, proc.stderr.read()
@@ -121,7 +117,7 @@ def test_serve_stops_promptly_with_a_page_connected(tmp_path, sig, source):
 
 
 @needs_huspd
-def test_pages_switching_the_source_at_once_leave_one_virtual_probe(tmp_path):
+async def test_pages_switching_the_source_at_once_leave_one_virtual_probe(tmp_path):
     """Ten pages ask for the virtual probe at the same moment: one huspd runs, the hub holds
     it, and none is left once the server stops."""
 
@@ -151,14 +147,14 @@ def test_pages_switching_the_source_at_once_leave_one_virtual_probe(tmp_path):
                 await ws.close()
         return running
 
-    pids = run(go())
+    pids = await go()
     time.sleep(0.2)
     assert not (huspd_pids() & pids), "huspd outlived the server"
     assert not huspd_pids(os.getpid())
 
 
 @needs_huspd
-def test_no_huspd_outlives_a_killed_server(tmp_path):
+async def test_no_huspd_outlives_a_killed_server(tmp_path):
     port = free_port()
     url = f"http://127.0.0.1:{port}"
     proc = serve(tmp_path, port, probe="virtual")
@@ -169,7 +165,7 @@ def test_no_huspd_outlives_a_killed_server(tmp_path):
             return st["source"]["pid"]
 
     try:
-        pid = run(go())
+        pid = await go()
         assert pid in huspd_pids(proc.pid)
         proc.kill()  # SIGKILL: no clean-up runs; the kernel tells huspd (PR_SET_PDEATHSIG)
         proc.wait()

@@ -6,14 +6,10 @@ import json
 
 import aiohttp
 import pytest
-from server_helpers import running_server
 
 from husp.server.pose import PoseSlot
 from husp.server.sources import Recorder, ReplaySource, read_recording
-
-
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 30))
+from tests.server_helpers import running_server
 
 
 async def next_of(ws, kind: str) -> dict:
@@ -25,65 +21,56 @@ async def next_of(ws, kind: str) -> dict:
             return data
 
 
-def test_newest_pose_wins(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            hub.ack_timeout_s = 60.0  # only our ack may release the next pose
-            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                first = await next_of(ws, "pose")  # the server now waits for our ack
-                for i in range(1, 51):
-                    await ws.send_str(
-                        json.dumps({"type": "orient", "roll_deg": 0, "pitch_deg": 0, "yaw_deg": i})
-                    )
-                await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 0}))
-                await next_of(ws, "pong")  # all 50 updates have been handled
-                newest = hub.slot.pose
-                assert newest.yaw_deg == 50
-                await ws.send_str(json.dumps({"type": "drawn", "seq": first["seq"]}))
-                nxt = await next_of(ws, "pose")
-                # not the pose after the first one, but the newest: 49 stale poses skipped
-                assert nxt["seq"] == newest.seq
-                assert nxt["pose"]["yaw_deg"] == 50
-
-    run(go())
+async def test_newest_pose_wins(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        hub.ack_timeout_s = 60.0  # only our ack may release the next pose
+        async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+            first = await next_of(ws, "pose")  # the server now waits for our ack
+            for i in range(1, 51):
+                await ws.send_str(
+                    json.dumps({"type": "orient", "roll_deg": 0, "pitch_deg": 0, "yaw_deg": i})
+                )
+            await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 0}))
+            await next_of(ws, "pong")  # all 50 updates have been handled
+            newest = hub.slot.pose
+            assert newest.yaw_deg == 50
+            await ws.send_str(json.dumps({"type": "drawn", "seq": first["seq"]}))
+            nxt = await next_of(ws, "pose")
+            # not the pose after the first one, but the newest: 49 stale poses skipped
+            assert nxt["seq"] == newest.seq
+            assert nxt["pose"]["yaw_deg"] == 50
 
 
-def test_a_page_that_never_acknowledges_still_gets_the_newest_pose(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                await next_of(ws, "pose")
-                for i in range(1, 11):
-                    hub.slot.update("test", yaw_deg=float(i))
-                msg = await next_of(ws, "pose")  # after the ack time-out
-                assert msg["pose"]["yaw_deg"] == 10
-
-    run(go())
+async def test_a_page_that_never_acknowledges_still_gets_the_newest_pose(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+            await next_of(ws, "pose")
+            for i in range(1, 11):
+                hub.slot.update("test", yaw_deg=float(i))
+            msg = await next_of(ws, "pose")  # after the ack time-out
+            assert msg["pose"]["yaw_deg"] == 10
 
 
-def test_recording_replays_the_same_poses(tmp_path):
-    async def go():
-        slot = PoseSlot()
-        rec = Recorder(tmp_path / "s.jsonl")
-        slot.listeners.append(rec.write)
-        for i in range(20):
-            slot.update("test", x_mm=i * 1.5, y_mm=-i, roll_deg=i / 2, pitch_deg=0, yaw_deg=i)
-            await asyncio.sleep(0.002)
-        rec.close()
-        rows = read_recording(tmp_path / "s.jsonl")
-        assert len(rows) == 20 and rows[-1]["x_mm"] == pytest.approx(28.5)
-        replay_slot = PoseSlot()
-        seen = []
-        replay_slot.listeners.append(seen.append)
-        src = ReplaySource(replay_slot, tmp_path / "s.jsonl", loop=False)
-        task = asyncio.create_task(src.run())
-        while src.state != "ended":
-            await asyncio.sleep(0.01)
-        task.cancel()
-        assert [p.yaw_deg for p in seen] == [float(i) for i in range(20)]
-        assert seen[-1].x_mm == pytest.approx(28.5)
-
-    run(go())
+async def test_recording_replays_the_same_poses(tmp_path):
+    slot = PoseSlot()
+    rec = Recorder(tmp_path / "s.jsonl")
+    slot.listeners.append(rec.write)
+    for i in range(20):
+        slot.update("test", x_mm=i * 1.5, y_mm=-i, roll_deg=i / 2, pitch_deg=0, yaw_deg=i)
+        await asyncio.sleep(0.002)
+    rec.close()
+    rows = read_recording(tmp_path / "s.jsonl")
+    assert len(rows) == 20 and rows[-1]["x_mm"] == pytest.approx(28.5)
+    replay_slot = PoseSlot()
+    seen = []
+    replay_slot.listeners.append(seen.append)
+    src = ReplaySource(replay_slot, tmp_path / "s.jsonl", loop=False)
+    task = asyncio.create_task(src.run())
+    while src.state != "ended":
+        await asyncio.sleep(0.01)
+    task.cancel()
+    assert [p.yaw_deg for p in seen] == [float(i) for i in range(20)]
+    assert seen[-1].x_mm == pytest.approx(28.5)
 
 
 @pytest.mark.parametrize(
@@ -102,31 +89,28 @@ def test_bad_recordings_are_refused_with_the_line(tmp_path, text, message):
         read_recording(p)
 
 
-def test_the_page_records_a_session_and_replays_it(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                await ws.send_str(json.dumps({"type": "record", "on": True}))
+async def test_the_page_records_a_session_and_replays_it(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+            await ws.send_str(json.dumps({"type": "record", "on": True}))
+            st = await next_of(ws, "status")
+            while not st["recording"]:
                 st = await next_of(ws, "status")
-                while not st["recording"]:
-                    st = await next_of(ws, "status")
-                for i in range(5):
-                    await ws.send_str(json.dumps({"type": "pad", "x_mm": i, "y_mm": -i}))
-                await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 0}))
-                await next_of(ws, "pong")
-                await ws.send_str(json.dumps({"type": "record", "on": False}))
-                while (await next_of(ws, "status"))["recording"]:
-                    pass
-                name = st["recording"]
-                rows = read_recording(tmp_path / "recordings" / name)
-                assert [r["x_mm"] for r in rows][-5:] == [0, 1, 2, 3, 4]
-                # the page may replay what was recorded here, by name only
-                await ws.send_str(json.dumps({"type": "set_source", "spec": f"replay:{name}"}))
-                while (await next_of(ws, "status"))["source"]["kind"] != "replay":
-                    pass
-                assert hub.source.drives_pad
-
-    run(go())
+            for i in range(5):
+                await ws.send_str(json.dumps({"type": "pad", "x_mm": i, "y_mm": -i}))
+            await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 0}))
+            await next_of(ws, "pong")
+            await ws.send_str(json.dumps({"type": "record", "on": False}))
+            while (await next_of(ws, "status"))["recording"]:
+                pass
+            name = st["recording"]
+            rows = read_recording(tmp_path / "recordings" / name)
+            assert [r["x_mm"] for r in rows][-5:] == [0, 1, 2, 3, 4]
+            # the page may replay what was recorded here, by name only
+            await ws.send_str(json.dumps({"type": "set_source", "spec": f"replay:{name}"}))
+            while (await next_of(ws, "status"))["source"]["kind"] != "replay":
+                pass
+            assert hub.source.drives_pad
 
 
 def test_a_failing_pose_listener_does_not_stop_the_source():

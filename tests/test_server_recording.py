@@ -14,18 +14,14 @@ import threading
 
 import aiohttp
 import pytest
-from server_helpers import running_server
-from test_server_serial import FakeLine, attitude, wait_until
 
 from husp.server import sources
 from husp.server.pose import PoseSlot
 from husp.server.sources import ReplaySource, read_recording
+from tests.serial_helpers import FakeLine, attitude, wait_until
+from tests.server_helpers import running_server
 
 HEADER = '{"format": "husp-session", "version": 1}\n'
-
-
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 60))
 
 
 def row(t, x=0.0):
@@ -58,37 +54,34 @@ class Spun(BaseException):
     [[0.0], [1.0, 1.0, 1.0, 1.0], [5.0, 4.0, 3.0, 2.0], [0.0, 0.0, 0.0, 0.5]],
     ids=["one-row", "equal", "backward", "standing-then-forward"],
 )
-def test_a_replay_whose_time_stands_still_waits_between_poses(tmp_path, times):
+async def test_a_replay_whose_time_stands_still_waits_between_poses(tmp_path, times):
     """The Rec button after one move writes one row; such a file, or one with equal or
     backward t_s, once made the replay loop publish without ever awaiting (100 % CPU, the
     server deaf to signals)."""
     path = tmp_path / "still.jsonl"
     path.write_text(HEADER + "".join(row(t, i) for i, t in enumerate(times)))
 
-    async def go():
-        slot = PoseSlot()
-        seen = [0]
+    slot = PoseSlot()
+    seen = [0]
 
-        def count(_pose):
-            seen[0] += 1
-            if seen[0] > 5000:
-                raise Spun
+    def count(_pose):
+        seen[0] += 1
+        if seen[0] > 5000:
+            raise Spun
 
-        slot.listeners.append(count)
-        src = ReplaySource(slot, path)
-        task = asyncio.create_task(src.run())
-        ticks = 0
-        for _ in range(10):  # the loop stays free for others while the replay runs
-            await asyncio.sleep(0.05)
-            ticks += 1
-        task.cancel()
-        with pytest.raises(asyncio.CancelledError):
-            await task
-        assert ticks == 10
-        # 0.5 s of replay: at most a pose per ms (MIN_STEP_S), in practice ~30/s per loop
-        assert 1 <= seen[0] <= 600
-
-    run(go())
+    slot.listeners.append(count)
+    src = ReplaySource(slot, path)
+    task = asyncio.create_task(src.run())
+    ticks = 0
+    for _ in range(10):  # the loop stays free for others while the replay runs
+        await asyncio.sleep(0.05)
+        ticks += 1
+    task.cancel()
+    with pytest.raises(asyncio.CancelledError):
+        await task
+    assert ticks == 10
+    # 0.5 s of replay: at most a pose per ms (MIN_STEP_S), in practice ~30/s per loop
+    assert 1 <= seen[0] <= 600
 
 
 @pytest.mark.parametrize(
@@ -139,24 +132,21 @@ def test_serve_refuses_a_nested_recording_without_a_traceback(tmp_path):
     assert ":2: bad row" in out.stderr and "Traceback" not in out.stderr
 
 
-def test_two_recordings_in_the_same_second_keep_both(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                names = []
-                for n in (100, 3):
-                    await ws.send_str(json.dumps({"type": "record", "on": True}))
-                    st = await status_until(ws, lambda st: st["recording"] not in (None, *names))
-                    names.append(st["recording"])
-                    for i in range(n):
-                        await ws.send_str(json.dumps({"type": "pad", "x_mm": i, "y_mm": 0}))
-                await ws.send_str(json.dumps({"type": "record", "on": False}))
-                await status_until(ws, lambda st: st["recording"] is None)
-        assert names[0] != names[1]
-        counts = [len(read_recording(tmp_path / "recordings" / n)) for n in names]
-        assert counts == [100, 3]
-
-    run(go())
+async def test_two_recordings_in_the_same_second_keep_both(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+            names = []
+            for n in (100, 3):
+                await ws.send_str(json.dumps({"type": "record", "on": True}))
+                st = await status_until(ws, lambda st: st["recording"] not in (None, *names))
+                names.append(st["recording"])
+                for i in range(n):
+                    await ws.send_str(json.dumps({"type": "pad", "x_mm": i, "y_mm": 0}))
+            await ws.send_str(json.dumps({"type": "record", "on": False}))
+            await status_until(ws, lambda st: st["recording"] is None)
+    assert names[0] != names[1]
+    counts = [len(read_recording(tmp_path / "recordings" / n)) for n in names]
+    assert counts == [100, 3]
 
 
 def test_a_recordings_folder_that_is_a_file_is_a_clear_error_not_a_hang(tmp_path):
@@ -199,7 +189,7 @@ class FullDisk:
         return n
 
 
-def test_a_full_disk_stops_the_recording_cleanly_and_the_probe_goes_on(tmp_path, monkeypatch):
+async def test_a_full_disk_stops_the_recording_cleanly_and_the_probe_goes_on(tmp_path, monkeypatch):
     line = FakeLine(tmp_path / "probe")
     stop = threading.Event()
 
@@ -215,49 +205,46 @@ def test_a_full_disk_stops_the_recording_cleanly_and_the_probe_goes_on(tmp_path,
             i += 1
             stop.wait(0.002)
 
-    async def go():
-        async with (
-            running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
-            aiohttp.ClientSession() as s,
-        ):
-            await wait_until(lambda: hub.source._ser is not None)
-            streamer = threading.Thread(target=stream, daemon=True)
-            streamer.start()
-            try:
-                await wait_until(lambda: hub.source.state == "connected")
-                async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
-                    disk = FullDisk(monkeypatch, room=20000)  # the header and ~200 poses
-                    await ws.send_str(json.dumps({"type": "record", "on": True}))
-                    st = await status_until(ws, lambda st: st["recording"])
-                    name = st["recording"]
-                    st = await status_until(ws, lambda st: st["recording_error"])
-                    assert st["recording"] is None
-                    assert "No space left on device" in st["recording_error"]
-                    assert "poses kept" in st["recording_error"]
-                    # the probe source lives on: poses keep coming
-                    seq = hub.slot.pose.seq
-                    await wait_until(lambda: hub.slot.pose.seq > seq + 20)
-                    assert hub.source.state == "connected"
-                    # what was written is whole lines, and replays
-                    rows = read_recording(tmp_path / "recordings" / name)
-                    assert 100 < len(rows) < 250
-                    assert (tmp_path / "recordings" / name).read_bytes().endswith(b"\n")
-                    # Rec can be stopped (nothing to stop), and started again once there is room
-                    await ws.send_str(json.dumps({"type": "record", "on": False}))
-                    await ws.send_str(json.dumps({"type": "record", "on": True}))
-                    err = await next_of(ws, "error")
-                    assert "cannot record" in err["message"]  # the disk is still full
-                    disk.room = 10**9
-                    await ws.send_str(json.dumps({"type": "record", "on": True}))
-                    st = await status_until(ws, lambda st: st["recording"])
-                    assert st["recording_error"] is None
-                    await wait_until(lambda: hub.recorder.count > 50)
-                    await ws.send_str(json.dumps({"type": "record", "on": False}))
-                    st = await status_until(ws, lambda st: st["recording"] is None)
-                    assert st["recording_error"] is None
-                    assert len(read_recording(tmp_path / "recordings" / name)) == len(rows)
-            finally:
-                stop.set()
-                streamer.join()
-
-    run(go())
+    async with (
+        running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
+        aiohttp.ClientSession() as s,
+    ):
+        await wait_until(lambda: hub.source._ser is not None)
+        streamer = threading.Thread(target=stream, daemon=True)
+        streamer.start()
+        try:
+            await wait_until(lambda: hub.source.state == "connected")
+            async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
+                disk = FullDisk(monkeypatch, room=20000)  # the header and ~200 poses
+                await ws.send_str(json.dumps({"type": "record", "on": True}))
+                st = await status_until(ws, lambda st: st["recording"])
+                name = st["recording"]
+                st = await status_until(ws, lambda st: st["recording_error"])
+                assert st["recording"] is None
+                assert "No space left on device" in st["recording_error"]
+                assert "poses kept" in st["recording_error"]
+                # the probe source lives on: poses keep coming
+                seq = hub.slot.pose.seq
+                await wait_until(lambda: hub.slot.pose.seq > seq + 20)
+                assert hub.source.state == "connected"
+                # what was written is whole lines, and replays
+                rows = read_recording(tmp_path / "recordings" / name)
+                assert 100 < len(rows) < 250
+                assert (tmp_path / "recordings" / name).read_bytes().endswith(b"\n")
+                # Rec can be stopped (nothing to stop), and started again once there is room
+                await ws.send_str(json.dumps({"type": "record", "on": False}))
+                await ws.send_str(json.dumps({"type": "record", "on": True}))
+                err = await next_of(ws, "error")
+                assert "cannot record" in err["message"]  # the disk is still full
+                disk.room = 10**9
+                await ws.send_str(json.dumps({"type": "record", "on": True}))
+                st = await status_until(ws, lambda st: st["recording"])
+                assert st["recording_error"] is None
+                await wait_until(lambda: hub.recorder.count > 50)
+                await ws.send_str(json.dumps({"type": "record", "on": False}))
+                st = await status_until(ws, lambda st: st["recording"] is None)
+                assert st["recording_error"] is None
+                assert len(read_recording(tmp_path / "recordings" / name)) == len(rows)
+        finally:
+            stop.set()
+            streamer.join()

@@ -1,62 +1,52 @@
 """The server's safety rules on a real loopback server: foreign origins refused, no path
 out of the static and case folders, malformed messages rejected without harm."""
 
-import asyncio
 import json
 
 import aiohttp
-from server_helpers import running_server
+
+from tests.server_helpers import running_server
 
 
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 30))
+async def test_websocket_from_another_origin_is_refused(tmp_path):
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        ws_url = url.replace("http", "ws") + "/ws"
+        try:
+            await s.ws_connect(ws_url, headers={"Origin": "http://evil.example"})
+        except aiohttp.WSServerHandshakeError as e:
+            assert e.status == 403
+        else:
+            raise AssertionError("a foreign origin was accepted")
+        # the page's own origin is accepted
+        host = url.removeprefix("http://")
+        async with s.ws_connect(ws_url, headers={"Origin": f"http://{host}"}) as ws:
+            hello = json.loads((await ws.receive()).data)
+            assert hello["type"] == "hello"
+        assert not hub.clients or all(c.ws.closed for c in hub.clients)
 
 
-def test_websocket_from_another_origin_is_refused(tmp_path):
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            ws_url = url.replace("http", "ws") + "/ws"
-            try:
-                await s.ws_connect(ws_url, headers={"Origin": "http://evil.example"})
-            except aiohttp.WSServerHandshakeError as e:
-                assert e.status == 403
-            else:
-                raise AssertionError("a foreign origin was accepted")
-            # the page's own origin is accepted
-            host = url.removeprefix("http://")
-            async with s.ws_connect(ws_url, headers={"Origin": f"http://{host}"}) as ws:
-                hello = json.loads((await ws.receive()).data)
-                assert hello["type"] == "hello"
-            assert not hub.clients or all(c.ws.closed for c in hub.clients)
-
-    run(go())
-
-
-def test_request_paths_cannot_escape(tmp_path):
+async def test_request_paths_cannot_escape(tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("top secret")
 
-    async def go():
-        async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
-            for path in [
-                "/../secret.txt",
-                "/%2e%2e/secret.txt",
-                "/..%2fsecret.txt",
-                "/static/../../secret.txt",
-                "/api/cases/x/files/../../secret.txt",
-                "/%00",
-            ]:
-                async with s.get(url + path, allow_redirects=False) as r:
-                    body = await r.text()
-                    assert r.status in (400, 403, 404), (path, r.status)
-                    assert "top secret" not in body, path
-            async with s.get(url + "/") as r:
-                assert r.status == 200 and "HUSP" in await r.text()
-
-    run(go())
+    async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
+        for path in [
+            "/../secret.txt",
+            "/%2e%2e/secret.txt",
+            "/..%2fsecret.txt",
+            "/static/../../secret.txt",
+            "/api/cases/x/files/../../secret.txt",
+            "/%00",
+        ]:
+            async with s.get(url + path, allow_redirects=False) as r:
+                body = await r.text()
+                assert r.status in (400, 403, 404), (path, r.status)
+                assert "top secret" not in body, path
+        async with s.get(url + "/") as r:
+            assert r.status == 200 and "HUSP" in await r.text()
 
 
-def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path):
+async def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path):
     bad = [
         "not json",
         "[1, 2, 3]",
@@ -76,58 +66,52 @@ def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path):
         "x" * 70000,
     ]
 
-    async def go():
-        async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
-            ws_url = url.replace("http", "ws") + "/ws"
-            async with s.ws_connect(ws_url) as ws:
-                for text in bad[:-1]:
-                    await ws.send_str(text)
-                await ws.send_bytes(b"\x00\xff")
-                errors = 0
-                while errors < len(bad):
-                    msg = json.loads((await ws.receive(timeout=5)).data)
-                    errors += msg["type"] == "error"
-                assert hub.source.kind == "none"  # the bad set_source changed nothing
-                # still serving: a valid message works
-                await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 1.0}))
-                while True:
-                    msg = json.loads((await ws.receive(timeout=5)).data)
-                    if msg["type"] == "pong":
-                        break
-            assert hub.rejected == len(bad)
-            # an oversized message closes that connection only; the server goes on
-            async with s.ws_connect(ws_url) as ws:
-                await ws.send_str(bad[-1])
-                while (await ws.receive(timeout=5)).type != aiohttp.WSMsgType.CLOSE:
-                    pass
-            async with s.get(url + "/api/status") as r:
-                assert r.status == 200
-
-    run(go())
+    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+        ws_url = url.replace("http", "ws") + "/ws"
+        async with s.ws_connect(ws_url) as ws:
+            for text in bad[:-1]:
+                await ws.send_str(text)
+            await ws.send_bytes(b"\x00\xff")
+            errors = 0
+            while errors < len(bad):
+                msg = json.loads((await ws.receive(timeout=5)).data)
+                errors += msg["type"] == "error"
+            assert hub.source.kind == "none"  # the bad set_source changed nothing
+            # still serving: a valid message works
+            await ws.send_str(json.dumps({"type": "ping", "t_page_ms": 1.0}))
+            while True:
+                msg = json.loads((await ws.receive(timeout=5)).data)
+                if msg["type"] == "pong":
+                    break
+        assert hub.rejected == len(bad)
+        # an oversized message closes that connection only; the server goes on
+        async with s.ws_connect(ws_url) as ws:
+            await ws.send_str(bad[-1])
+            while (await ws.receive(timeout=5)).type != aiohttp.WSMsgType.CLOSE:
+                pass
+        async with s.get(url + "/api/status") as r:
+            assert r.status == 200
 
 
-def test_a_foreign_host_name_is_refused(tmp_path):
+async def test_a_foreign_host_name_is_refused(tmp_path):
     """DNS rebinding: a page of another site whose name resolves to 127.0.0.1."""
 
-    async def go():
-        async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
-            async with s.get(url + "/api/status", headers={"Host": "evil.example:80"}) as r:
-                assert r.status == 403
-            port = url.rsplit(":", 1)[1]
-            ws_url = url.replace("http", "ws") + "/ws"
-            try:
-                await s.ws_connect(
-                    ws_url,
-                    headers={
-                        "Host": f"evil.example:{port}",
-                        "Origin": f"http://evil.example:{port}",
-                    },
-                )
-            except aiohttp.WSServerHandshakeError as e:
-                assert e.status == 403
-            else:
-                raise AssertionError("a rebound host name was accepted")
-            async with s.get(url + "/api/status", headers={"Host": f"localhost:{port}"}) as r:
-                assert r.status == 200
-
-    run(go())
+    async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
+        async with s.get(url + "/api/status", headers={"Host": "evil.example:80"}) as r:
+            assert r.status == 403
+        port = url.rsplit(":", 1)[1]
+        ws_url = url.replace("http", "ws") + "/ws"
+        try:
+            await s.ws_connect(
+                ws_url,
+                headers={
+                    "Host": f"evil.example:{port}",
+                    "Origin": f"http://evil.example:{port}",
+                },
+            )
+        except aiohttp.WSServerHandshakeError as e:
+            assert e.status == 403
+        else:
+            raise AssertionError("a rebound host name was accepted")
+        async with s.get(url + "/api/status", headers={"Host": f"localhost:{port}"}) as r:
+            assert r.status == 200

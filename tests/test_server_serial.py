@@ -4,126 +4,77 @@ counted and survived, lost frames are counted, and an unplug (the line closed) s
 "disconnected" and a re-plug on the same path is picked up again."""
 
 import asyncio
-import math
 import os
-import tty
 
 import pytest
 
 from husp.probe import wire
 from husp.server.pose import PoseSlot
 from husp.server.serial_source import SerialProbeSource
+from tests.serial_helpers import FakeLine, attitude, wait_until
 
 
-def run(coro):
-    return asyncio.run(asyncio.wait_for(coro, 30))
+async def test_probe_frames_become_poses_and_bad_bytes_are_counted(tmp_path):
+    line = FakeLine(tmp_path / "probe")
+    slot = PoseSlot()
+    src = SerialProbeSource(slot, str(tmp_path / "probe"))
+    task = asyncio.create_task(src.run())
+    try:
+        # (the host flushes its input when it opens the port: talk once it has it open)
+        await wait_until(lambda: src._ser is not None)
+        line.send(wire.Hello(serial="test-probe", fw_major=1, sample_rate_hz=30.0))
+        await wait_until(lambda: src.state == "connected")
+        line.send(attitude(10.0, -5.0, 30.0))
+        await wait_until(lambda: slot.pose.source == "serial")
+        p = slot.pose
+        assert (p.roll_deg, p.pitch_deg, p.yaw_deg) == pytest.approx((10, -5, 30), abs=1e-4)
+        assert p.t_src_ns > 0
+        # garbage, a flipped bit, then a good frame: the good one still arrives
+        os.write(line.master, b"\x13\x37garbage\x00")
+        msg = attitude(1, 2, 3)
+        msg.seq = line.enc.seq
+        line.enc.seq += 1
+        payload = bytearray(wire.pack(msg))
+        payload[8] ^= 0x04  # one flipped bit in the body: the CRC no longer matches
+        os.write(line.master, wire.cobs_encode(bytes(payload)) + b"\0")
+        line.enc.seq += 3  # three frames "lost" on the line
+        line.send(attitude(20.0, 0.0, 0.0))
+        await wait_until(lambda: slot.pose.roll_deg > 19)
+        st = src.status()
+        assert st["crc_errors"] + st["decoder"]["cobs_errors"] + st["decoder"]["malformed"] >= 2
+        assert st["crc_errors"] >= 1
+        assert st["drops"] == 4  # the corrupt one and the three skipped
+        # an attitude the fusion cannot produce is rejected, the pose stays
+        line.send(wire.Attitude(roll=float("nan"), pitch=0.0, yaw=0.0))
+        line.send(attitude(21.0, 0.0, 0.0))
+        await wait_until(lambda: slot.pose.roll_deg > 20.5)
+        assert src.rejected_frames == 1
+        # unplug: disconnected; re-plug at the same path: connected again
+        line.unplug()
+        await wait_until(lambda: src.state == "disconnected")
+        assert "probe" in src.status()["label"]
+        line.plug()
+        await wait_until(lambda: src._ser is not None)
+        line.send(wire.Hello(serial="test-probe"))
+        line.send(attitude(-7.0, 0.0, 0.0))
+        await wait_until(lambda: src.state == "connected" and slot.pose.roll_deg < -6)
+    finally:
+        task.cancel()
+        await src.close()
 
 
-class FakeLine:
-    """The probe's end of a pty pair, and a stable path to the host's end (a symlink, as
-    `huspd --pty-link` makes), so that a re-plug appears at the same path."""
-
-    def __init__(self, link):
-        self.link = link
-        self.plug()
-
-    def plug(self):
-        self.master, slave = os.openpty()
-        tty.setraw(slave)
-        name = os.ttyname(slave)
-        os.close(slave)
-        if os.path.lexists(self.link):
-            os.unlink(self.link)
-        os.symlink(name, self.link)
-        self.enc = wire.Encoder()
-
-    def send(self, msg):
-        os.write(self.master, self.enc.encode(msg))
-
-    def unplug(self):
-        os.close(self.master)
-
-
-async def wait_until(pred, timeout=5.0):
-    t0 = asyncio.get_running_loop().time()
-    while not pred():
-        if asyncio.get_running_loop().time() - t0 > timeout:
-            raise AssertionError("timed out")
-        await asyncio.sleep(0.01)
-
-
-def attitude(roll, pitch, yaw):
-    return wire.Attitude(t_us=0, roll=math.radians(roll), pitch=math.radians(pitch),
-                         yaw=math.radians(yaw))  # fmt: skip
-
-
-def test_probe_frames_become_poses_and_bad_bytes_are_counted(tmp_path):
-    async def go():
-        line = FakeLine(tmp_path / "probe")
-        slot = PoseSlot()
-        src = SerialProbeSource(slot, str(tmp_path / "probe"))
-        task = asyncio.create_task(src.run())
-        try:
-            # (the host flushes its input when it opens the port: talk once it has it open)
-            await wait_until(lambda: src._ser is not None)
-            line.send(wire.Hello(serial="test-probe", fw_major=1, sample_rate_hz=30.0))
-            await wait_until(lambda: src.state == "connected")
-            line.send(attitude(10.0, -5.0, 30.0))
-            await wait_until(lambda: slot.pose.source == "serial")
-            p = slot.pose
-            assert (p.roll_deg, p.pitch_deg, p.yaw_deg) == pytest.approx((10, -5, 30), abs=1e-4)
-            assert p.t_src_ns > 0
-            # garbage, a flipped bit, then a good frame: the good one still arrives
-            os.write(line.master, b"\x13\x37garbage\x00")
-            msg = attitude(1, 2, 3)
-            msg.seq = line.enc.seq
-            line.enc.seq += 1
-            payload = bytearray(wire.pack(msg))
-            payload[8] ^= 0x04  # one flipped bit in the body: the CRC no longer matches
-            os.write(line.master, wire.cobs_encode(bytes(payload)) + b"\0")
-            line.enc.seq += 3  # three frames "lost" on the line
-            line.send(attitude(20.0, 0.0, 0.0))
-            await wait_until(lambda: slot.pose.roll_deg > 19)
-            st = src.status()
-            assert st["crc_errors"] + st["decoder"]["cobs_errors"] + st["decoder"]["malformed"] >= 2
-            assert st["crc_errors"] >= 1
-            assert st["drops"] == 4  # the corrupt one and the three skipped
-            # an attitude the fusion cannot produce is rejected, the pose stays
-            line.send(wire.Attitude(roll=float("nan"), pitch=0.0, yaw=0.0))
-            line.send(attitude(21.0, 0.0, 0.0))
-            await wait_until(lambda: slot.pose.roll_deg > 20.5)
-            assert src.rejected_frames == 1
-            # unplug: disconnected; re-plug at the same path: connected again
-            line.unplug()
-            await wait_until(lambda: src.state == "disconnected")
-            assert "probe" in src.status()["label"]
-            line.plug()
-            await wait_until(lambda: src._ser is not None)
-            line.send(wire.Hello(serial="test-probe"))
-            line.send(attitude(-7.0, 0.0, 0.0))
-            await wait_until(lambda: src.state == "connected" and slot.pose.roll_deg < -6)
-        finally:
-            task.cancel()
-            await src.close()
-
-    run(go())
-
-
-def test_a_port_that_is_not_a_probe_is_not_taken(tmp_path):
-    async def go():
-        line = FakeLine(tmp_path / "modem")
-        slot = PoseSlot()
-        src = SerialProbeSource(slot, str(tmp_path / "modem"))
-        task = asyncio.create_task(src.run())
-        try:
-            for _ in range(20):
-                os.write(line.master, b"AT OK\r\n\x00")
-                await asyncio.sleep(0.1)
-            assert src.state != "connected"
-            assert "no HUSP hello" in src.detail
-            assert slot.pose.seq == 0
-        finally:
-            task.cancel()
-            await src.close()
-
-    run(go())
+async def test_a_port_that_is_not_a_probe_is_not_taken(tmp_path):
+    line = FakeLine(tmp_path / "modem")
+    slot = PoseSlot()
+    src = SerialProbeSource(slot, str(tmp_path / "modem"))
+    task = asyncio.create_task(src.run())
+    try:
+        for _ in range(20):
+            os.write(line.master, b"AT OK\r\n\x00")
+            await asyncio.sleep(0.1)
+        assert src.state != "connected"
+        assert "no HUSP hello" in src.detail
+        assert slot.pose.seq == 0
+    finally:
+        task.cancel()
+        await src.close()

@@ -29,34 +29,31 @@ async def wait_until(pred, timeout=15.0):
         await asyncio.sleep(0.02)
 
 
-def test_virtual_probe_follows_the_page_and_survives_an_unplug():
-    async def go():
-        slot = PoseSlot()
-        src = VirtualProbeSource(slot, rate_hz=50.0)
-        task = asyncio.create_task(src.run())
-        try:
-            await wait_until(lambda: src.state == "connected" and src.frames > 5)
-            st = src.status()
-            assert st["probe"]["serial"] and st["probe"]["protocol"] == 1
-            src.orient(12.0, -8.0, 25.0)
-            # the probe turns like a hand (about a second), the gyro sees the whole turn,
-            # and the fused attitude then sits on the request (no slow compass recovery)
-            await asyncio.sleep(2.5)
-            p = slot.pose
-            assert abs(p.roll_deg - 12) < 1.0, p
-            assert abs(p.pitch_deg + 8) < 1.0, p
-            assert abs(p.yaw_deg - 25) < 1.5, p
-            assert src.status()["crc_errors"] == 0
-            pid = src.status()["pid"]
-            os.kill(pid, signal.SIGKILL)
-            await wait_until(lambda: src.state == "disconnected")
-            await wait_until(lambda: src.state == "connected" and src.status()["pid"] != pid)
-            assert src.restarts == 1
-        finally:
-            task.cancel()
-            await src.close()
-
-    asyncio.run(asyncio.wait_for(go(), 60))
+async def test_virtual_probe_follows_the_page_and_survives_an_unplug():
+    slot = PoseSlot()
+    src = VirtualProbeSource(slot, rate_hz=50.0)
+    task = asyncio.create_task(src.run())
+    try:
+        await wait_until(lambda: src.state == "connected" and src.frames > 5)
+        st = src.status()
+        assert st["probe"]["serial"] and st["probe"]["protocol"] == 1
+        src.orient(12.0, -8.0, 25.0)
+        # the probe turns like a hand (about a second), the gyro sees the whole turn,
+        # and the fused attitude then sits on the request (no slow compass recovery)
+        await asyncio.sleep(2.5)
+        p = slot.pose
+        assert abs(p.roll_deg - 12) < 1.0, p
+        assert abs(p.pitch_deg + 8) < 1.0, p
+        assert abs(p.yaw_deg - 25) < 1.5, p
+        assert src.status()["crc_errors"] == 0
+        pid = src.status()["pid"]
+        os.kill(pid, signal.SIGKILL)
+        await wait_until(lambda: src.state == "disconnected")
+        await wait_until(lambda: src.state == "connected" and src.status()["pid"] != pid)
+        assert src.restarts == 1
+    finally:
+        task.cancel()
+        await src.close()
 
 
 FLOAT32_TINY = 1.1754943508222875e-38
@@ -138,7 +135,7 @@ def test_the_follower_turns_like_a_hand_without_overshoot():
     np.testing.assert_allclose(integral, yaw, atol=1e-3)
 
 
-def test_rejected_stream_lines_show_in_the_status(tmp_path):
+async def test_rejected_stream_lines_show_in_the_status(tmp_path):
     # Issue 14.1: while huspd refused every motion line the status stayed green. Now the
     # daemon's STATUS carries STREAM_ERROR and the source says "degraded" with a reason,
     # until a STATUS comes without it.
@@ -151,27 +148,24 @@ def test_rejected_stream_lines_show_in_the_status(tmp_path):
     motion = tmp_path / "motion.csv"
     motion.write_text(HEADER + "\n" + "\n".join(rows) + "\n")
 
-    async def go():
-        src = VirtualProbeSource(PoseSlot(), rate_hz=50.0, motion=str(motion))
-        task = asyncio.create_task(src.run())
-        states = []
-        try:
-            await wait_until(lambda: src.state == "connected")
+    src = VirtualProbeSource(PoseSlot(), rate_hz=50.0, motion=str(motion))
+    task = asyncio.create_task(src.run())
+    states = []
+    try:
+        await wait_until(lambda: src.state == "connected")
 
-            def seen():
-                states.append((src.state, src.detail))
-                return src.state == "degraded"
+        def seen():
+            states.append((src.state, src.detail))
+            return src.state == "degraded"
 
-            await wait_until(seen, timeout=10)
-            assert "motion stream" in src.detail and "huspd's log" in src.detail
-            assert src.status()["stream_error_reports"] >= 1
-            await wait_until(lambda: src.state == "connected", timeout=10)
-            assert src.detail == ""
-        finally:
-            task.cancel()
-            await src.close()
-
-    asyncio.run(asyncio.wait_for(go(), 60))
+        await wait_until(seen, timeout=10)
+        assert "motion stream" in src.detail and "huspd's log" in src.detail
+        assert src.status()["stream_error_reports"] >= 1
+        await wait_until(lambda: src.state == "connected", timeout=10)
+        assert src.detail == ""
+    finally:
+        task.cancel()
+        await src.close()
 
 
 def _fused_yaw_through_a_30_hz_reader(src, seconds, asks, holdups):
@@ -232,19 +226,16 @@ def test_the_fused_heading_settles_after_a_turn_without_overshoot_or_creep():
         np.testing.assert_allclose(true[seg][-1], goal, atol=1e-6)
 
 
-def test_a_feeder_that_ends_shows_in_the_status():
+async def test_a_feeder_that_ends_shows_in_the_status():
     # the live motion comes from a process of its own; if it dies the probe holds its last
     # input: that is not a healthy probe either
-    async def go():
-        src = VirtualProbeSource(PoseSlot(), rate_hz=50.0)
-        task = asyncio.create_task(src.run())
-        try:
-            await wait_until(lambda: src.state == "connected" and src.feeder is not None)
-            src.feeder.kill()
-            await wait_until(lambda: src.state == "degraded", timeout=10)
-            assert "motion feeder ended" in src.detail
-        finally:
-            task.cancel()
-            await src.close()
-
-    asyncio.run(asyncio.wait_for(go(), 60))
+    src = VirtualProbeSource(PoseSlot(), rate_hz=50.0)
+    task = asyncio.create_task(src.run())
+    try:
+        await wait_until(lambda: src.state == "connected" and src.feeder is not None)
+        src.feeder.kill()
+        await wait_until(lambda: src.state == "degraded", timeout=10)
+        assert "motion feeder ended" in src.detail
+    finally:
+        task.cancel()
+        await src.close()

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import aiohttp
 import pytest
-from cases_fixtures import tiny_case
-from server_helpers import running_server
 
 from husp.cases import save_case
 from husp.paths import firmware_build_dir
 from husp.server.frames import decode_frame
+from tests.cases_fixtures import tiny_case
+from tests.server_helpers import running_server
 
 MESSAGES_TS = Path(__file__).resolve().parents[1] / "web" / "src" / "net" / "messages.ts"
 

@@ -5,9 +5,9 @@ import json
 import random
 
 import pytest
-from wire_vectors import VECTORS_PATH, render, sample_messages
 
 from husp.probe import wire as w
+from tests.wire_vectors import VECTORS_PATH, render, sample_messages
 
 VECTORS = json.loads(VECTORS_PATH.read_text())
 
