@@ -35,8 +35,9 @@ def strict_json(text):
     return json.loads(text, parse_constant=refuse)
 
 
-async def test_a_cross_site_post_changes_nothing(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_a_cross_site_post_changes_nothing(server):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         hub.latency_ms.extend([10.0, 20.0])
         host = url.removeprefix("http://")
         for origin in ("http://evil.example", "null", f"http://{host}.evil.example"):
@@ -50,8 +51,9 @@ async def test_a_cross_site_post_changes_nothing(tmp_path):
         assert len(hub.latency_ms) == 0
 
 
-async def test_a_flooding_client_is_slowed_and_the_others_keep_their_share(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_a_flooding_client_is_slowed_and_the_others_keep_their_share(server):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         hub.message_rate, hub.message_burst = 200.0, 20
         ws_url = url.replace("http", "ws") + "/ws"
         async with s.ws_connect(ws_url) as flood, s.ws_connect(ws_url) as other:

@@ -9,7 +9,6 @@ import pytest
 
 from husp.server.pose import PoseSlot
 from husp.server.sources import Recorder, ReplaySource, read_recording
-from tests.server_helpers import running_server
 
 
 async def next_of(ws, kind: str) -> dict:
@@ -21,8 +20,9 @@ async def next_of(ws, kind: str) -> dict:
             return data
 
 
-async def test_newest_pose_wins(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_newest_pose_wins(server):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         hub.ack_timeout_s = 60.0  # only our ack may release the next pose
         async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
             first = await next_of(ws, "pose")  # the server now waits for our ack
@@ -41,8 +41,9 @@ async def test_newest_pose_wins(tmp_path):
             assert nxt["pose"]["yaw_deg"] == 50
 
 
-async def test_a_page_that_never_acknowledges_still_gets_the_newest_pose(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_a_page_that_never_acknowledges_still_gets_the_newest_pose(server):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
             await next_of(ws, "pose")
             for i in range(1, 11):
@@ -89,8 +90,9 @@ def test_bad_recordings_are_refused_with_the_line(tmp_path, text, message):
         read_recording(p)
 
 
-async def test_the_page_records_a_session_and_replays_it(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_the_page_records_a_session_and_replays_it(server, tmp_path):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
             await ws.send_str(json.dumps({"type": "record", "on": True}))
             st = await next_of(ws, "status")

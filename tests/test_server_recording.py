@@ -132,8 +132,9 @@ def test_serve_refuses_a_nested_recording_without_a_traceback(tmp_path):
     assert ":2: bad row" in out.stderr and "Traceback" not in out.stderr
 
 
-async def test_two_recordings_in_the_same_second_keep_both(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_two_recordings_in_the_same_second_keep_both(server, tmp_path):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
             names = []
             for n in (100, 3):

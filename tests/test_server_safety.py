@@ -5,11 +5,10 @@ import json
 
 import aiohttp
 
-from tests.server_helpers import running_server
 
-
-async def test_websocket_from_another_origin_is_refused(tmp_path):
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+async def test_websocket_from_another_origin_is_refused(server):
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         ws_url = url.replace("http", "ws") + "/ws"
         try:
             await s.ws_connect(ws_url, headers={"Origin": "http://evil.example"})
@@ -25,11 +24,12 @@ async def test_websocket_from_another_origin_is_refused(tmp_path):
         assert not hub.clients or all(c.ws.closed for c in hub.clients)
 
 
-async def test_request_paths_cannot_escape(tmp_path):
+async def test_request_paths_cannot_escape(server, tmp_path):
     secret = tmp_path / "secret.txt"
     secret.write_text("top secret")
 
-    async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
+    url, _ = server
+    async with aiohttp.ClientSession() as s:
         for path in [
             "/../secret.txt",
             "/%2e%2e/secret.txt",
@@ -46,7 +46,7 @@ async def test_request_paths_cannot_escape(tmp_path):
             assert r.status == 200 and "HUSP" in await r.text()
 
 
-async def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path):
+async def test_malformed_messages_are_rejected_and_the_server_lives_on(server):
     bad = [
         "not json",
         "[1, 2, 3]",
@@ -66,7 +66,8 @@ async def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path)
         "x" * 70000,
     ]
 
-    async with running_server(tmp_path) as (url, hub), aiohttp.ClientSession() as s:
+    url, hub = server
+    async with aiohttp.ClientSession() as s:
         ws_url = url.replace("http", "ws") + "/ws"
         async with s.ws_connect(ws_url) as ws:
             for text in bad[:-1]:
@@ -93,10 +94,11 @@ async def test_malformed_messages_are_rejected_and_the_server_lives_on(tmp_path)
             assert r.status == 200
 
 
-async def test_a_foreign_host_name_is_refused(tmp_path):
+async def test_a_foreign_host_name_is_refused(server):
     """DNS rebinding: a page of another site whose name resolves to 127.0.0.1."""
 
-    async with running_server(tmp_path) as (url, _), aiohttp.ClientSession() as s:
+    url, _ = server
+    async with aiohttp.ClientSession() as s:
         async with s.get(url + "/api/status", headers={"Host": "evil.example:80"}) as r:
             assert r.status == 403
         port = url.rsplit(":", 1)[1]
