@@ -114,7 +114,7 @@ async def test_a_hello_with_a_nan_sample_rate_keeps_the_status_valid(tmp_path):
         running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
         aiohttp.ClientSession() as s,
     ):
-        await wait_until(lambda: hub.source._ser is not None)
+        await wait_until(lambda: hub.source.port_open)
         line.send(wire.Hello(serial="nan-probe", sample_rate_hz=math.nan))
         line.send(attitude(1.0, 2.0, 3.0))
         await wait_until(lambda: hub.source.hello is not None)
@@ -172,7 +172,7 @@ async def test_a_port_is_listened_to_before_anything_is_written(tmp_path):
             loop = asyncio.get_running_loop()
             # 2 s: the source opens the port, waits 1.5 s for a frame, closes, reopens
             assert await loop.run_in_executor(None, written, 2.0) == b""
-            await wait_until(lambda: src._ser is not None)
+            await wait_until(lambda: src.port_open)
             line.send(attitude(0.0, 0.0, 0.0))
             got = await loop.run_in_executor(None, written, 1.0)
             msgs = wire.Decoder().feed(got)
@@ -212,7 +212,7 @@ async def test_the_scan_writes_nothing_before_a_hello(tmp_path, monkeypatch):
         task = asyncio.create_task(src.run())
         loop = asyncio.get_running_loop()
         try:
-            await wait_until(lambda: src._ser is not None)
+            await wait_until(lambda: src.port_open)
             line.send(attitude(0.0, 0.0, 0.0))
             await wait_until(lambda: src.state == "connected")
             line.send(wire.Hello(serial="scanned", sample_rate_hz=30.0))

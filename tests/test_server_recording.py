@@ -210,7 +210,7 @@ async def test_a_full_disk_stops_the_recording_cleanly_and_the_probe_goes_on(tmp
         running_server(tmp_path, probe=str(tmp_path / "probe")) as (url, hub),
         aiohttp.ClientSession() as s,
     ):
-        await wait_until(lambda: hub.source._ser is not None)
+        await wait_until(lambda: hub.source.port_open)
         streamer = threading.Thread(target=stream, daemon=True)
         streamer.start()
         try:

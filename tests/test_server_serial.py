@@ -21,7 +21,7 @@ async def test_probe_frames_become_poses_and_bad_bytes_are_counted(tmp_path):
     task = asyncio.create_task(src.run())
     try:
         # (the host flushes its input when it opens the port: talk once it has it open)
-        await wait_until(lambda: src._ser is not None)
+        await wait_until(lambda: src.port_open)
         line.send(wire.Hello(serial="test-probe", fw_major=1, sample_rate_hz=30.0))
         await wait_until(lambda: src.state == "connected")
         line.send(attitude(10.0, -5.0, 30.0))
@@ -54,7 +54,7 @@ async def test_probe_frames_become_poses_and_bad_bytes_are_counted(tmp_path):
         await wait_until(lambda: src.state == "disconnected")
         assert "probe" in src.status()["label"]
         line.plug()
-        await wait_until(lambda: src._ser is not None)
+        await wait_until(lambda: src.port_open)
         line.send(wire.Hello(serial="test-probe"))
         line.send(attitude(-7.0, 0.0, 0.0))
         await wait_until(lambda: src.state == "connected" and slot.pose.roll_deg < -6)

@@ -87,9 +87,9 @@ class SerialProbeSource(Source):
         await asyncio.sleep(RETRY_S)
 
     @property
-    def _ser(self):
-        """The open port (None between sessions)."""
-        return self.link._serial if self.link is not None and self.link.is_open else None
+    def port_open(self) -> bool:
+        """True while a port is open (a session is under way); False between sessions."""
+        return self.link is not None and self.link.is_open
 
     async def _session(self, port: str) -> bool:
         """Open `port`, check it is a probe, stream until it goes away. True if it was one."""
