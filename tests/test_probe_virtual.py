@@ -54,7 +54,7 @@ class _Relay(threading.Thread):
         self.master, slave = pty.openpty()
         tty.setraw(slave)
         self.port = os.ttyname(slave)
-        self._slave = slave
+        self.slave = slave
         self.every, self.garbage = every, garbage
         self.injected = 0
         self.running = True
@@ -78,7 +78,7 @@ class _Relay(threading.Thread):
 
     def close(self):
         self.running = False
-        for fd in (self.src, self.master, self._slave):
+        for fd in (self.src, self.master, self.slave):
             os.close(fd)
 
 

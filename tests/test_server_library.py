@@ -72,9 +72,9 @@ async def test_bad_cases_are_listed_with_the_loaders_message_and_the_others_serv
                 assert "no case" in (await receive_type(ws, "error"))["message"]
 
 
-async def test_a_case_that_fails_its_full_load_is_reported(tmp_path):
-    root = tmp_path / "cases"
-    d = save_case(tiny_case(), root / "tiny")
+async def test_a_case_that_fails_its_full_load_is_reported(tmp_path, tiny_library):
+    root = tiny_library
+    d = root / "tiny"
     (d / "volume.nrrd").write_bytes((d / "volume.nrrd").read_bytes()[:300])  # manifest fine
 
     async with running_server(tmp_path, cases=root) as (url, hub):
@@ -89,11 +89,11 @@ async def test_a_case_that_fails_its_full_load_is_reported(tmp_path):
                 assert hub.library.ids() == []
 
 
-async def test_symlinked_teaching_text_is_not_served(tmp_path):
+async def test_symlinked_teaching_text_is_not_served(tmp_path, tiny_library):
     secret = tmp_path / "passwd"
     secret.write_text("root:x:0:0:top secret")
-    root = tmp_path / "cases"
-    d = save_case(tiny_case(), root / "tiny")
+    root = tiny_library
+    d = root / "tiny"
     (d / "teaching" / "anatomy.md").unlink()
     (d / "teaching" / "anatomy.md").symlink_to(secret)
 

@@ -15,10 +15,8 @@ from pathlib import Path
 import aiohttp
 import pytest
 
-from husp.cases import save_case
 from husp.paths import firmware_build_dir
 from husp.server.frames import decode_frame
-from tests.cases_fixtures import tiny_case
 from tests.server_helpers import running_server
 
 MESSAGES_TS = Path(__file__).resolve().parents[1] / "web" / "src" / "net" / "messages.ts"
@@ -135,13 +133,6 @@ def test_the_checker_finds_an_undeclared_and_a_missing_field():
 # --- the server side ----------------------------------------------------------------------
 
 
-def library(tmp_path: Path) -> Path:
-    root = tmp_path / "cases"
-    root.mkdir()
-    save_case(tiny_case(), root / "tiny")
-    return root
-
-
 async def receive(ws, want, timeout: float = 15.0):
     """The first message `want` accepts (text: the parsed JSON; binary: the frame's header)."""
     loop = asyncio.get_running_loop()
@@ -219,12 +210,12 @@ def check_all(got: dict[str, dict]) -> list[str]:
     return problems
 
 
-def test_every_server_message_matches_messages_ts(tmp_path):
+async def test_every_server_message_matches_messages_ts(tmp_path, tiny_library):
     async def go():
-        async with running_server(tmp_path, cases=library(tmp_path)) as (url, _):
+        async with running_server(tmp_path, cases=tiny_library) as (url, _):
             return await collect(url)
 
-    got = asyncio.run(asyncio.wait_for(go(), 60))
+    got = await go()
     assert got["frame"]["contours"] and got["frame"]["target"]["box"] is not None
     assert set(got) >= {"hello", "status", "pose", "pong", "error", "case", "frame"}
     assert check_all(got) == []
@@ -233,24 +224,24 @@ def test_every_server_message_matches_messages_ts(tmp_path):
 @pytest.mark.skipif(
     not (firmware_build_dir() / "huspd").exists(), reason="huspd not built (make firmware)"
 )
-def test_a_probes_status_matches_messages_ts(tmp_path):
+async def test_a_probes_status_matches_messages_ts(tmp_path, tiny_library):
     """The virtual probe is the firmware daemon on a pseudo-terminal: its status carries the
     serial probe's fields (port, probe, decoder) and its own (pid, restarts)."""
 
     async def go():
-        async with running_server(tmp_path, cases=library(tmp_path), probe="virtual") as (url, _):
+        async with running_server(tmp_path, cases=tiny_library, probe="virtual") as (url, _):
             async with aiohttp.ClientSession() as s:
                 async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
                     return await receive(
                         ws, of_type("status", c=lambda m: m["source"].get("probe")), 30
                     )
 
-    status = asyncio.run(asyncio.wait_for(go(), 60))
+    status = await go()
     assert {"port", "probe", "decoder", "pid", "restarts"} <= set(status["source"])
     assert mismatches(status, "StatusMessage", "status") == []
 
 
-def test_the_server_takes_every_page_message_as_messages_ts_spells_it(tmp_path):
+async def test_the_server_takes_every_page_message_as_messages_ts_spells_it(tmp_path, tiny_library):
     page_types = {t: i for t, i in MESSAGE_IFACE.items() if i in page_interfaces()}
     assert set(PAGE_SAMPLES) == set(page_types), (
         "a page message without a sample here, or one too many"
@@ -261,7 +252,7 @@ def test_the_server_takes_every_page_message_as_messages_ts_spells_it(tmp_path):
         )
 
     async def go():
-        async with running_server(tmp_path, cases=library(tmp_path)) as (url, _):
+        async with running_server(tmp_path, cases=tiny_library) as (url, _):
             async with aiohttp.ClientSession() as s:
                 async with s.ws_connect(url.replace("http", "ws") + "/ws") as ws:
                     await receive(ws, of_type("hello"))
@@ -273,7 +264,7 @@ def test_the_server_takes_every_page_message_as_messages_ts_spells_it(tmp_path):
                     await receive(ws, lambda m: seen.append(m) or m.get("t_page_ms") == 99.0)
                     return [m for m in seen if m.get("type") == "error"]
 
-    assert asyncio.run(asyncio.wait_for(go(), 60)) == []
+    assert await go() == []
 
 
 def page_interfaces() -> set[str]:
