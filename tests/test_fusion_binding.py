@@ -38,11 +38,12 @@ def static_recording(euler, n, seed=1, gyro_sd=GYRO_SD, acc_sd=0.022, mag_sd=0.6
 
 def test_struct_layout_matches_c():
     lib = fusion.load_library()
-    assert lib.husp_fusion_sizeof_params() == ctypes.sizeof(fusion._CParams)
+    c_params = FusionParams().to_c()  # the binding's ctypes mirror of HuspFusionParams
+    assert lib.husp_fusion_sizeof_params() == ctypes.sizeof(c_params)
     assert lib.husp_fusion_sizeof_state() == ctypes.sizeof(fusion._CState)
     # The dataclass mirrors the C struct field for field.
     assert [f.name for f in dataclasses.fields(FusionParams)] == [
-        n for n, _ in fusion._CParams._fields_
+        n for n, _ in type(c_params)._fields_
     ]
     # ...and a round trip through C keeps every value.
     p = FusionParams(gyro_var=(1e-6, 2e-6, 3e-6), learn_ref_samples=7, gimbal_cos=0.1)
