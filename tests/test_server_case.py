@@ -6,11 +6,15 @@ import struct
 
 import aiohttp
 import numpy as np
+import pytest
 
 from husp.cases import ProbePose, Target, save_case
 from husp.server.frames import decode_frame
 from tests.cases_fixtures import tiny_case
 from tests.server_helpers import running_server
+
+# a hang fails the test after 60 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(60)
 
 
 def library(tmp_path):

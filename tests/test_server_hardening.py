@@ -25,6 +25,9 @@ from husp.server.jsonsafe import dumps
 from tests.serial_helpers import FakeLine, attitude, wait_until
 from tests.server_helpers import running_server
 
+# a hang fails the test after 60 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(60)
+
 
 def strict_json(text):
     """JSON as a browser parses it: NaN and Infinity are errors."""

@@ -9,10 +9,14 @@ import time
 import zlib
 
 import aiohttp
+import pytest
 
 from husp.cases import pack_case, save_case
 from tests.cases_fixtures import tiny_case
 from tests.server_helpers import running_server
+
+# a hang fails the test after 60 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(60)
 
 
 def bad_library(tmp_path):

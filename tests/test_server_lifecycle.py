@@ -18,6 +18,9 @@ import pytest
 from husp.probe.virtual import huspd_path
 from tests.server_helpers import running_server
 
+# a hang fails the test after 90 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(90)
+
 HUSPD = huspd_path()
 needs_huspd = pytest.mark.skipif(not HUSPD.exists(), reason=f"{HUSPD} missing: make firmware")
 

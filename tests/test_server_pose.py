@@ -10,6 +10,9 @@ import pytest
 from husp.server.pose import PoseSlot
 from husp.server.sources import Recorder, ReplaySource, read_recording
 
+# a hang fails the test after 30 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(30)
+
 
 async def next_of(ws, kind: str) -> dict:
     while True:

@@ -21,6 +21,9 @@ from husp.server.sources import ReplaySource, read_recording
 from tests.serial_helpers import FakeLine, attitude, wait_until
 from tests.server_helpers import running_server
 
+# a hang fails the test after 60 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(60)
+
 HEADER = '{"format": "husp-session", "version": 1}\n'
 
 

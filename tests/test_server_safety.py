@@ -4,6 +4,10 @@ out of the static and case folders, malformed messages rejected without harm."""
 import json
 
 import aiohttp
+import pytest
+
+# a hang fails the test after 30 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(30)
 
 
 async def test_websocket_from_another_origin_is_refused(server):

@@ -13,6 +13,9 @@ from husp.server.pose import PoseSlot
 from husp.server.serial_source import SerialProbeSource
 from tests.serial_helpers import FakeLine, attitude, wait_until
 
+# a hang fails the test after 30 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(30)
+
 
 async def test_probe_frames_become_poses_and_bad_bytes_are_counted(tmp_path):
     line = FakeLine(tmp_path / "probe")

@@ -15,10 +15,13 @@ from husp.paths import firmware_build_dir
 from husp.server.pose import PoseSlot
 from husp.server.virtual_source import VirtualProbeSource
 
-pytestmark = pytest.mark.skipif(
-    not (firmware_build_dir() / "huspd").exists() and not os.environ.get("CI"),
-    reason="build/firmware/huspd not built (make firmware)",
-)
+pytestmark = [
+    pytest.mark.skipif(
+        not (firmware_build_dir() / "huspd").exists() and not os.environ.get("CI"),
+        reason="build/firmware/huspd not built (make firmware)",
+    ),
+    pytest.mark.timeout(60),  # a hang fails the test after 60 s, not at the suite's 600 s
+]
 
 
 async def wait_until(pred, timeout=15.0):

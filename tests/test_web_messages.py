@@ -19,6 +19,9 @@ from husp.paths import firmware_build_dir
 from husp.server.frames import decode_frame
 from tests.server_helpers import running_server
 
+# a hang fails the test after 60 s, not at the suite's 600 s
+pytestmark = pytest.mark.timeout(60)
+
 MESSAGES_TS = Path(__file__).resolve().parents[1] / "web" / "src" / "net" / "messages.ts"
 
 
