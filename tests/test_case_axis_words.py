@@ -6,10 +6,10 @@ import json
 
 import aiohttp
 import pytest
-from cases_fixtures import tiny_case
-from server_helpers import running_server
 
 from husp.cases import CaseError, load_case, save_case
+from tests.cases_fixtures import tiny_case
+from tests.server_helpers import running_server
 
 WORDS = {
     "plus_x": "proximally",

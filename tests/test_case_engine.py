@@ -3,7 +3,6 @@ known shape, target states, and the engine on frames."""
 
 import numpy as np
 import pytest
-from cases_fixtures import tiny_case
 from scipy.spatial.transform import Rotation
 
 from husp.cases import Case, PadMapping, ProbeGeometry, ProbePose, Structure, Target, Volume
@@ -12,6 +11,7 @@ from husp.cases.engine import ImageEngine
 from husp.cases.nearest import FrameIndex, pose_distance
 from husp.cases.reslice import reslice
 from husp.rotations import euler_zyx_to_matrix, matrix_to_euler_zyx
+from tests.cases_fixtures import tiny_case
 
 
 def test_euler_convention_matches_the_project():
@@ -190,9 +190,8 @@ def test_anisotropy_darkens_a_tendon_tilted_along_its_length():
     takes the beam 10° off perpendicular: the tendon falls by > 6 dB (the model: 18.6 dB),
     the fat does not change; a sideways tilt (pitch, about the fibre axis) changes nothing
     for a cylindrical fibre. In short axis the fan tilt (pitch) is the one that darkens."""
-    from cases_fixtures import tendon_case
-
     from husp.cases.anisotropy import LOBES, lobe_gain
+    from tests.cases_fixtures import tendon_case
 
     case = tendon_case()
     lax = [
@@ -213,7 +212,7 @@ def test_anisotropy_darkens_a_tendon_tilted_along_its_length():
 
 
 def test_a_case_without_fibres_renders_as_before():
-    from cases_fixtures import tendon_case
+    from tests.cases_fixtures import tendon_case
 
     case = tendon_case(with_fibres=False)
     engine = ImageEngine(case)
@@ -230,9 +229,8 @@ def test_a_case_without_fibres_renders_as_before():
 def test_anisotropy_ignores_label_values_without_a_structure():
     """Label values no structure claims (above or below the table, any integer dtype) get
     no lobe; the claimed ones still do."""
-    from cases_fixtures import tendon_case
-
     from husp.cases.anisotropy import Anisotropy
+    from tests.cases_fixtures import tendon_case
 
     case = tendon_case()
     engine = ImageEngine(case, anisotropy=False)

@@ -6,10 +6,10 @@ import shutil
 
 import numpy as np
 import pytest
-from cases_fixtures import tiny_case
 
 from husp.cases import CaseError, load_case, pack_case, save_case
 from husp.cli import main
+from tests.cases_fixtures import tiny_case
 
 
 @pytest.fixture
@@ -119,7 +119,7 @@ def test_case_check_command(case_dir, capsys):
 
 
 def test_fibres_round_trip_and_errors(tmp_path):
-    from cases_fixtures import tendon_case
+    from tests.cases_fixtures import tendon_case
 
     case = tendon_case()
     d = save_case(case, tmp_path / "tendon")

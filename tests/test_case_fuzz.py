@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cases_fixtures import tiny_case
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from husp.cases import CaseError, load_case, save_case
+from tests.cases_fixtures import tiny_case
 
 EXAMPLES = int(os.environ.get("HUSP_FUZZ_EXAMPLES", "60"))
 FUZZ = settings(

@@ -16,7 +16,7 @@ PLUS = ("data", "plus")
 
 @pytest.fixture(scope="module")
 def spine(request):
-    from conftest import require_shared
+    from tests.conftest import require_shared
 
     seq = require_shared(*PLUS, "TestImages", "SpinePhantomFreehand.igs.mha")
     cfg = require_shared(
@@ -124,10 +124,9 @@ def test_export_reads_back_in_simpleitk(tmp_path, suffix):
 
 
 def test_reconstruct_command_writes_a_volume(tmp_path, capsys):
-    from cases_fixtures import tiny_case
-
     from husp.cases import save_case
     from husp.cli import main
+    from tests.cases_fixtures import tiny_case
 
     save_case(tiny_case(), tmp_path / "c")
     out = tmp_path / "v.mha"
