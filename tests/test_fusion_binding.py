@@ -40,7 +40,7 @@ def test_struct_layout_matches_c():
     lib = fusion.load_library()
     c_params = FusionParams().to_c()  # the binding's ctypes mirror of HuspFusionParams
     assert lib.husp_fusion_sizeof_params() == ctypes.sizeof(c_params)
-    assert lib.husp_fusion_sizeof_state() == ctypes.sizeof(fusion._CState)
+    # (the state struct's size is checked by load_library itself, which refuses a mismatch)
     # The dataclass mirrors the C struct field for field.
     assert [f.name for f in dataclasses.fields(FusionParams)] == [
         n for n, _ in type(c_params)._fields_
@@ -62,7 +62,7 @@ def test_flags_match_c():
 
 
 def test_defaults_come_from_c():
-    c = fusion._CParams()
+    c = FusionParams().to_c()  # a mirror of HuspFusionParams, overwritten by C's defaults
     fusion.load_library().husp_fusion_default_params(ctypes.byref(c))
     p = FusionParams()
     assert p.variant == "paper"

@@ -153,7 +153,7 @@ def test_bundled_flexor_tendon_goes_dark_when_rocked_10_degrees(built):
     def mean_db(roll, label):
         pose = ProbePose(t.pose.x_mm, t.pose.y_mm, roll, 0.0, t.pose.yaw_deg)
         img = engine.render(pose)
-        lab = engine._label_image(img.image_to_recording, engine.width_px, engine.height_px)
+        lab = engine.label_image(img.image_to_recording, engine.width_px, engine.height_px)
         return img.pixels[lab == label].mean() * 60.0 / 255.0
 
     best_roll = max(range(-4, 5), key=lambda r: mean_db(r, tendon))
@@ -163,7 +163,7 @@ def test_bundled_flexor_tendon_goes_dark_when_rocked_10_degrees(built):
     plain = ImageEngine(case, anisotropy=False)
     pose = ProbePose(t.pose.x_mm, t.pose.y_mm, 10.0, 0.0, t.pose.yaw_deg)
     a, b = engine.render(pose).pixels, plain.render(pose).pixels
-    lab = engine._label_image(engine.plane(pose), engine.width_px, engine.height_px)
+    lab = engine.label_image(engine.plane(pose), engine.width_px, engine.height_px)
     assert np.array_equal(a[lab == fat], b[lab == fat])
 
 

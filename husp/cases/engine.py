@@ -127,7 +127,7 @@ class ImageEngine:
         plane = self.plane(pose)
         px = reslice(self.case.volume, plane, self.width_px, self.height_px, order=1)
         if self.anisotropy is not None:
-            lab = self._label_image(plane, self.width_px, self.height_px)
+            lab = self.label_image(plane, self.width_px, self.height_px)
             px = self.anisotropy.apply(px, lab, plane)
         p = self.case.probe
         return RenderedImage(
@@ -153,11 +153,13 @@ class ImageEngine:
         if case.labels is None:
             return []
         h, w = img.pixels.shape
-        return trace_labels(self._label_image(img.image_to_recording, w, h), case.structures)
+        return trace_labels(self.label_image(img.image_to_recording, w, h), case.structures)
 
-    def _label_image(self, plane: np.ndarray, w: int, h: int) -> np.ndarray:
-        """The nearest-resliced label image on `plane`; the last one is kept, so the render's
-        anisotropy and the contours of the same image reslice the labels once."""
+    def label_image(self, plane: np.ndarray, w: int, h: int) -> np.ndarray:
+        """The structure labels under an image plane (`plane`: image-to-recording, as a
+        rendered image's `image_to_recording`), `w` x `h` pixels, nearest-resliced: which
+        structure each pixel shows. The last one is kept, so the render's anisotropy and the
+        contours of the same image reslice the labels once."""
         key = np.asarray(plane, dtype=np.float64).tobytes() + bytes(f"{w}x{h}", "ascii")
         if self._label_cache is not None and self._label_cache[0] == key:
             return self._label_cache[1]
