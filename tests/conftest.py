@@ -29,6 +29,16 @@ def shared():
     return require_shared
 
 
+def require_huspd() -> None:
+    """The firmware's daemon (`make firmware`): skip without it, except under CI."""
+    from husp.probe.virtual import huspd_path
+
+    if not huspd_path().exists():
+        if in_ci():
+            pytest.fail(f"{huspd_path()} missing under CI: `make firmware` must build it")
+        pytest.skip(f"{huspd_path()} not built (make firmware)")
+
+
 @pytest.fixture
 def tiny() -> Case:
     """The tiny synthetic case (tests/cases_fixtures.py), with frames and a volume."""

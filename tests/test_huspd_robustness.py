@@ -18,10 +18,10 @@ from pathlib import Path
 
 import pytest
 
-from husp.paths import in_ci
 from husp.probe import wire
 from husp.probe.virtual import huspd_path
 from husp.sim.stream import HEADER
+from tests.conftest import require_huspd
 
 STOP_BOUND_S = 3.0  # generous: guards a hang or a spin, not a speed
 RATE_HZ = 50
@@ -29,10 +29,7 @@ RATE_HZ = 50
 
 @pytest.fixture(scope="module", autouse=True)
 def _need_huspd():
-    if not huspd_path().exists():
-        if in_ci():
-            pytest.fail(f"{huspd_path()} missing under CI: `make firmware` must build it")
-        pytest.skip(f"{huspd_path()} not built (make firmware)")
+    require_huspd()
 
 
 _VALID_LINE = "0.0,0,0,0,0,0,-9.80665,25.483,0,37.297,0,0,0"

@@ -17,13 +17,13 @@ import tty
 import numpy as np
 import pytest
 
-from husp.paths import in_ci
 from husp.probe import wire
 from husp.probe.link import ProbeLink
 from husp.probe.virtual import VirtualProbe, huspd_path
 from husp.rotations import dcm_nb, wrap_rad
 from husp.sim.earth import SALAMANCA
 from husp.sim.stream import export_stream
+from tests.conftest import require_huspd
 
 G = SALAMANCA.gravity
 FIELD_NED = SALAMANCA.field_ned  # the filter's default reference field is this one
@@ -31,10 +31,7 @@ FIELD_NED = SALAMANCA.field_ned  # the filter's default reference field is this 
 
 @pytest.fixture(scope="module", autouse=True)
 def _need_huspd():
-    if not huspd_path().exists():
-        if in_ci():
-            pytest.fail(f"{huspd_path()} missing under CI: `make firmware` must build it")
-        pytest.skip(f"{huspd_path()} not built (make firmware)")
+    require_huspd()
 
 
 def _truth_at(stream: np.ndarray, t: float) -> np.ndarray:
