@@ -12,7 +12,10 @@ export class TeachingPanel {
   private tabs = [...document.querySelectorAll<HTMLButtonElement>("#tabs button")];
 
   constructor(onTab: (tab: Tab) => void) {
-    for (const b of this.tabs) b.onclick = () => onTab(b.dataset.tab as Tab);
+    for (const b of this.tabs) {
+      b.onclick = () => onTab(b.dataset.tab as Tab);
+      b.title = b.textContent ?? ""; // the whole name when a narrow column shortens it
+    }
   }
 
   /** The tab's text for this case; on the anatomy tab, the chosen target first. */
