@@ -95,3 +95,20 @@ def rasterise(grid: Grid, structures: list[StructureDef]) -> np.ndarray:
             sub = labels[box]
             sub[np.broadcast_to(rho <= 1.0, sub.shape)] = i
     return labels
+
+
+def build_phantom(
+    name: str,
+    extent_mm: tuple[float, float, float],
+    structures: list[StructureDef],
+    landmarks: dict,
+    spacing_mm: float,
+    side: str = "right",
+) -> Phantom:
+    """A region's phantom: its structures rasterised on a grid covering `extent_mm` at
+    `spacing_mm`, in connective tissue, with its named landmarks."""
+    grid = Grid.covering(extent_mm, spacing_mm)
+    labels = rasterise(grid, structures)
+    return Phantom(
+        name, side, grid, labels, structures, background="connective", landmarks=dict(landmarks)
+    )

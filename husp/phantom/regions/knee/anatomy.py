@@ -7,8 +7,8 @@ it are in cases.toml beside this file, their teaching text in teaching/.
 
 from __future__ import annotations
 
-from husp.phantom.anatomy import Phantom, StructureDef, rasterise
-from husp.phantom.shapes import Ellipsoid, Grid, Layer, Tube
+from husp.phantom.anatomy import Phantom, StructureDef, build_phantom
+from husp.phantom.shapes import Ellipsoid, Layer, Tube
 
 KNEE_EXTENT_MM = (56.0, 85.0, 36.0)
 KNEE_POLE_Y = 57.0  # the superior pole of the patella
@@ -133,15 +133,6 @@ def structures() -> list[StructureDef]:
 
 def phantom(spacing_mm: float) -> Phantom:
     """The label volume at `spacing_mm` (the loader passes cases.toml's spacing_mm)."""
-    grid = Grid.covering(KNEE_EXTENT_MM, spacing_mm)
-    structs = structures()
-    labels = rasterise(grid, structs)
-    return Phantom(
-        "anterior knee (suprapatellar)",
-        "right",
-        grid,
-        labels,
-        structs,
-        background="connective",
-        landmarks=dict(LANDMARKS),
+    return build_phantom(
+        "anterior knee (suprapatellar)", KNEE_EXTENT_MM, structures(), LANDMARKS, spacing_mm
     )

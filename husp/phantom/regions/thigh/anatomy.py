@@ -6,8 +6,8 @@ it are in cases.toml beside this file, their teaching text in teaching/.
 
 from __future__ import annotations
 
-from husp.phantom.anatomy import Phantom, StructureDef, rasterise
-from husp.phantom.shapes import Ellipsoid, Grid, Layer, Tube
+from husp.phantom.anatomy import Phantom, StructureDef, build_phantom
+from husp.phantom.shapes import Ellipsoid, Layer, Tube
 
 THIGH_EXTENT_MM = (80.0, 90.0, 47.0)
 THIGH_CREASE_Y = 15.0  # the inguinal crease
@@ -160,15 +160,6 @@ def structures() -> list[StructureDef]:
 
 def phantom(spacing_mm: float) -> Phantom:
     """The label volume at `spacing_mm` (the loader passes cases.toml's spacing_mm)."""
-    grid = Grid.covering(THIGH_EXTENT_MM, spacing_mm)
-    structs = structures()
-    labels = rasterise(grid, structs)
-    return Phantom(
-        "proximal thigh (femoral triangle)",
-        "right",
-        grid,
-        labels,
-        structs,
-        background="connective",
-        landmarks=dict(LANDMARKS),
+    return build_phantom(
+        "proximal thigh (femoral triangle)", THIGH_EXTENT_MM, structures(), LANDMARKS, spacing_mm
     )

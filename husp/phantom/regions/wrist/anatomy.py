@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from husp.phantom.anatomy import Phantom, StructureDef, rasterise
-from husp.phantom.shapes import Ellipsoid, Grid, Layer, Tube
+from husp.phantom.anatomy import Phantom, StructureDef, build_phantom
+from husp.phantom.shapes import Ellipsoid, Layer, Tube
 
 WRIST_EXTENT_MM = (60.0, 75.0, 32.0)
 WRIST_CREASE_Y = 50.0  # the distal wrist crease: proximal carpal row (pisiform, scaphoid)
@@ -246,15 +246,10 @@ def structures() -> list[StructureDef]:
 
 def phantom(spacing_mm: float) -> Phantom:
     """The label volume at `spacing_mm` (the loader passes cases.toml's spacing_mm)."""
-    grid = Grid.covering(WRIST_EXTENT_MM, spacing_mm)
-    structs = structures()
-    labels = rasterise(grid, structs)
-    return Phantom(
+    return build_phantom(
         "wrist (volar, carpal tunnel and Guyon canal)",
-        "right",
-        grid,
-        labels,
-        structs,
-        background="connective",
-        landmarks=dict(LANDMARKS),
+        WRIST_EXTENT_MM,
+        structures(),
+        LANDMARKS,
+        spacing_mm,
     )
