@@ -157,6 +157,10 @@ class Hub:
             self.source, self.recorder, self.recording_error, len(self.clients), self.rejected
         )
 
+    def forget_frames(self) -> None:
+        """Drop the cached encoded frame (the library changed under it)."""
+        self._render_cache = {}
+
     async def render(
         self, case_id: str, pose: Pose, contours: bool, encoding: str, target: str | None = None
     ) -> bytes:
@@ -217,7 +221,7 @@ async def library_changed(hub: Hub) -> None:
             c.case_id = None
             await c.send_json(shapes.case_selected(None))
         c.dirty = True  # the next frame (flow control as ever) comes from the new version
-    hub._render_cache = {}  # a changed case must not be answered from the old one's frame
+    hub.forget_frames()  # a changed case must not be answered from the old one's frame
     await broadcast(hub, shapes.cases(hub.library.summaries()))
 
 
