@@ -1,12 +1,16 @@
 """Reslicing a large plane in bands of rows on threads gives the single-pass image."""
 
 import numpy as np
+import pytest
 
 from husp.cases import reslice as rs
 from husp.cases.volume import Volume
 
 
-def test_banded_reslice_matches_one_pass(monkeypatch):
+@pytest.mark.parametrize("engine", ["reference", "fast"])
+def test_banded_reslice_matches_one_pass(monkeypatch, engine):
+    if engine == "fast" and not rs.kernel.available():
+        pytest.skip(f"render kernels not built ({rs.kernel.library_path()}): make firmware")
     rng = np.random.default_rng(3)
     data = rng.integers(0, 255, (96, 80, 72), dtype=np.uint8)
     vol = Volume(data=data, origin=np.zeros(3), spacing=(0.5, 0.4, 0.3), directions=np.eye(3))
@@ -14,9 +18,9 @@ def test_banded_reslice_matches_one_pass(monkeypatch):
     plane = np.array(
         [[0.21, 0.02, 0.0, 3.0], [0.01, 0.05, 0.9, 2.0], [0.05, 0.19, 0.1, 1.5], [0, 0, 0, 1]]
     )
-    banded = rs.reslice(vol, plane, 300, 260, order=1)
+    banded = rs.reslice(vol, plane, 300, 260, order=1, engine=engine)
     monkeypatch.setattr(rs, "_POOL", None)
-    single = rs.reslice(vol, plane, 300, 260, order=1)
+    single = rs.reslice(vol, plane, 300, 260, order=1, engine=engine)
     assert banded.shape == single.shape == (260, 300)
     diff = np.abs(banded.astype(int) - single.astype(int))
     # the last bit of rounding: a grey level here and there, and a pixel that lies exactly

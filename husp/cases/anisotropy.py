@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from husp.cases import kernel
 from husp.cases.format import Fibres, Structure
 from husp.cases.volume import Volume
 
@@ -115,11 +116,41 @@ class Anisotropy:
         g = self.floor[:, None] + (1.0 - self.floor[:, None]) * np.exp(-((theta / sig) ** 2))
         self.grey_lut = (self.grey_per_db * 20.0 * np.log10(g)).astype(np.float32)
         self.grey_lut[~self.active] = 0.0
+        self._c: kernel.CAnisotropy | None = None
 
-    def apply(self, pixels: np.ndarray, labels: np.ndarray, plane: np.ndarray) -> np.ndarray:
+    def _kernel_setup(self) -> kernel.CAnisotropy | None:
+        """The compiled kernel's view of this model (None where it cannot run: labels wider
+        than 8 bits). The arrays it points into are kept alive by self."""
+        if self._c is None:
+            if self.active.size > 256 or self.direction.dtype != np.int8:
+                return None
+            if self.labels is not None and self._label_flat.dtype != np.uint8:
+                return None
+            self._c_direction = np.ascontiguousarray(self.direction)
+            self._c_active = np.ascontiguousarray(self.active, dtype=np.uint8)
+            self._c_lut = np.ascontiguousarray(self.grey_lut, dtype=np.float32)
+            c = kernel.CAnisotropy()
+            c.direction = self._c_direction.ctypes.data
+            c.grid_labels = self._label_flat.ctypes.data if self.labels is not None else None
+            c.dims[:] = [int(n) for n in self.direction.shape[:3]]
+            c.active = self._c_active.ctypes.data
+            c.lut = self._c_lut.ctypes.data
+            c.n_labels, c.bins = int(self.active.size), _LUT_BINS
+            self._c = c
+        return self._c
+
+    def apply(
+        self, pixels: np.ndarray, labels: np.ndarray, plane: np.ndarray, engine: str | None = None
+    ) -> np.ndarray:
         """pixels (H, W) uint8 on the image plane `plane` (T_R<-image) with its nearest label
         image: the fibrous pixels darkened by their angle to the beam. Only those pixels are
-        touched (gathered by index, so the cost follows their number)."""
+        touched (gathered by index, so the cost follows their number). `engine`: 'fast' (the
+        compiled kernel, for uint8 pixels and labels), 'reference' (numpy), None (fast where
+        built); both give the same grey levels."""
+        if kernel.check_engine(engine) == "fast" and pixels.dtype == np.uint8 == labels.dtype:
+            c = self._kernel_setup()
+            if c is not None and pixels.ndim == 2 and labels.shape == pixels.shape:
+                return self._apply_fast(c, pixels, labels, plane)
         lab = _clip_labels(labels, self.active.size - 1)
         vs, us = np.nonzero(self.active[lab])
         if vs.size == 0:
@@ -146,4 +177,13 @@ class Anisotropy:
         out = pixels.copy()
         val = pixels[vs, us] + self.grey_lut[lv, b]
         out[vs, us] = np.clip(np.rint(val), 0, 255).astype(pixels.dtype)
+        return out
+
+    def _apply_fast(self, c, pixels: np.ndarray, labels: np.ndarray, plane: np.ndarray):
+        beam = (plane[:3, 1] / np.linalg.norm(plane[:3, 1])).astype(np.float32)
+        to_fibre = np.ascontiguousarray((self.recording_to_fibre @ plane)[:3], np.float64)
+        c = kernel.CAnisotropy.from_buffer_copy(c)  # per call: the plane is this image's
+        c.image_to_fibre, c.beam = to_fibre.ctypes.data, beam.ctypes.data
+        out = np.array(pixels, dtype=np.uint8, order="C")  # a copy, as the reference returns
+        kernel.anisotropy_apply(c, out, np.ascontiguousarray(labels))
         return out

@@ -33,6 +33,7 @@ from husp.cases.geometry import (
     image_to_probe_matrix,
     invert_rigid,
 )
+from husp.cases.kernel import check_engine
 from husp.cases.nearest import FrameIndex
 from husp.cases.reslice import reslice
 from husp.rotations import matrix_to_euler_zyx, rotation_angle_deg
@@ -70,8 +71,12 @@ class ImageEngine:
         deg_weight_mm: float = 0.5,
         hysteresis_mm: float = 0.5,
         anisotropy: bool = True,
+        kernels: str | None = None,
     ):
         self.case = case
+        # 'fast': the compiled reslice/anisotropy kernels; 'reference': scipy/numpy (the
+        # same images within a grey level, docs/image-engine.md §2b); None: fast where built
+        self.kernels = check_engine(kernels)
         self.source = source or case.preferred_source
         if self.source not in ("frame", "reslice"):
             raise CaseError(case.id, "source", "must be 'frame' or 'reslice'")
@@ -125,10 +130,12 @@ class ImageEngine:
                 image_to_recording=m,
             )
         plane = self.plane(pose)
-        px = reslice(self.case.volume, plane, self.width_px, self.height_px, order=1)
+        px = reslice(
+            self.case.volume, plane, self.width_px, self.height_px, order=1, engine=self.kernels
+        )
         if self.anisotropy is not None:
             lab = self.label_image(plane, self.width_px, self.height_px)
-            px = self.anisotropy.apply(px, lab, plane)
+            px = self.anisotropy.apply(px, lab, plane, engine=self.kernels)
         p = self.case.probe
         return RenderedImage(
             pixels=px.astype(np.uint8, copy=False),
@@ -163,7 +170,7 @@ class ImageEngine:
         key = np.asarray(plane, dtype=np.float64).tobytes() + bytes(f"{w}x{h}", "ascii")
         if self._label_cache is not None and self._label_cache[0] == key:
             return self._label_cache[1]
-        lab = reslice(self.case.labels, plane, w, h, order=0)
+        lab = reslice(self.case.labels, plane, w, h, order=0, engine=self.kernels)
         self._label_cache = (key, lab)
         return lab
 

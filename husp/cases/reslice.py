@@ -15,6 +15,10 @@ ndimage releases the GIL, so a large plane is cut into bands of output rows resl
 small thread pool, one band a core: about twice as fast on the two-core machines this runs
 on (a band's offset is the plane's origin moved down to its first row; the samples are the
 same up to the last bit of rounding).
+
+Two engines compute the same samples (docs/image-engine.md §2b): 'fast', the compiled
+kernel of firmware/render/ (husp.cases.kernel), for uint8/uint16 volumes, and 'reference',
+scipy.ndimage as described above. The default is 'fast' where it is built.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy import ndimage
 
+from husp.cases import kernel
 from husp.cases.volume import Volume
 
 _WORKERS = max(1, min(4, os.cpu_count() or 1))
@@ -44,10 +49,13 @@ def reslice(
     height: int,
     order: int = 1,
     fill: float = 0,
+    engine: str | None = None,
 ) -> np.ndarray:
-    """The (height, width) image on the plane, in the volume's dtype."""
+    """The (height, width) image on the plane, in the volume's dtype. `engine`: 'fast'
+    (compiled), 'reference' (scipy) or None (fast where built)."""
     if order not in (0, 1):
         raise ValueError("order must be 0 (nearest) or 1 (trilinear)")
+    engine = kernel.check_engine(engine)
     a = plane_to_index(volume, image_to_recording)
     data = volume.data
     # walk the output so that its fastest axis moves through memory in the smallest steps
@@ -56,6 +64,8 @@ def reslice(
     strides = np.abs(np.asarray(data.strides, dtype=np.float64))
     cost_u, cost_v = (float(np.abs(a[:, i]) @ strides) for i in (0, 1))
     by_rows = cost_u <= cost_v
+    if engine == "fast" and kernel.reslice_supports(data) and _fits(fill, data.dtype):
+        return _reslice_fast(data, a, int(width), int(height), order, int(fill), not by_rows)
     first, second = (1, 0) if by_rows else (0, 1)  # output index (first, second, 0)
     matrix = np.stack([a[:, first], a[:, second], np.zeros(3)], axis=1)
     shape = (int(height), int(width), 1) if by_rows else (int(width), int(height), 1)
@@ -83,3 +93,30 @@ def reslice(
         ]
         out = np.concatenate([f.result() for f in parts], axis=0)
     return out if by_rows else np.ascontiguousarray(out.T)
+
+
+def _fits(fill: float, dtype: np.dtype) -> bool:
+    info = np.iinfo(dtype)
+    return float(fill).is_integer() and info.min <= fill <= info.max
+
+
+def _reslice_fast(data, a, width: int, height: int, order: int, fill: int, inner_v: bool):
+    """The compiled kernel, bands of rows over the pool (it releases the GIL)."""
+    out = np.empty((height, width), dtype=data.dtype)
+    bands = min(_WORKERS, max(1, (width * height) // _MIN_BAND_PIXELS))
+
+    def band(start: int, stop: int) -> None:
+        kernel.reslice_band(data, a, width, start, stop - start, order, fill, inner_v,
+                            out[start:stop])  # fmt: skip
+
+    if _POOL is None or bands < 2:
+        band(0, height)
+    else:
+        edges = np.linspace(0, height, bands + 1).astype(int)
+        parts = [
+            _POOL.submit(band, int(a0), int(b0))
+            for a0, b0 in zip(edges[:-1], edges[1:], strict=True)
+        ]
+        for f in parts:
+            f.result()
+    return out

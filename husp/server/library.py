@@ -77,7 +77,6 @@ class LiveCase:
     def _required_outlines(self, img) -> list:
         """Outlines of the structures some target requires, in the image shown."""
         from husp.cases.contours import trace_labels
-        from husp.cases.reslice import reslice
 
         case = self.case
         if not self.required:
@@ -85,7 +84,8 @@ class LiveCase:
         if case.labels is None or (img.source == "frame" and case.polygons is not None):
             return [c for c in self.engine.contours(None, img) if c.structure in self.required]
         h, w = img.pixels.shape
-        lab = reslice(case.labels, img.image_to_recording, w, h, order=0)
+        # the render's own label image (its anisotropy resliced it): not a second reslice
+        lab = self.engine.label_image(img.image_to_recording, w, h)
         return trace_labels(lab, [s for s in case.structures if s.name in self.required])
 
     def target_state(self, pp, outlines: list, target_id: str | None) -> dict | None:

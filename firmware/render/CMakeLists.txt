@@ -1,0 +1,21 @@
+# husp_render: the image engine's per-frame kernels (docs/image-engine.md §2b): reslice and
+# anisotropy. Host builds also make libhusp_render.so, which husp/cases/kernel.py loads.
+set(HUSP_RENDER_SOURCES husp_reslice.c husp_anisotropy.c)
+
+add_library(husp_render STATIC ${HUSP_RENDER_SOURCES})
+target_include_directories(husp_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(husp_render PUBLIC m)
+# the kernel is the hot loop of every frame: optimise it in every build type
+target_compile_options(husp_render PRIVATE -O3)
+
+if(NOT CMAKE_CROSSCOMPILING)
+  add_library(husp_render_shared SHARED ${HUSP_RENDER_SOURCES})
+  set_target_properties(husp_render_shared PROPERTIES OUTPUT_NAME husp_render)
+  target_include_directories(husp_render_shared PUBLIC ${PROJECT_SOURCE_DIR})
+  target_link_libraries(husp_render_shared PRIVATE m)
+  target_compile_options(husp_render_shared PRIVATE -O3)
+endif()
+
+add_executable(test_render_reslice tests/test_reslice.c)
+target_link_libraries(test_render_reslice PRIVATE husp_render)
+add_test(NAME render_reslice COMMAND test_render_reslice)
