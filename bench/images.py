@@ -34,6 +34,7 @@ from husp.cases import (
     save_case,
 )
 from husp.cases.engine import ImageEngine
+from husp.cases.kernel import KernelLibraryError, check_engine
 from husp.cases.nearest import FrameIndex, pose_distance
 from husp.cases.reslice import reslice
 from husp.paths import shared_dir
@@ -77,7 +78,7 @@ def bench_nearest(sizes, queries, rng):
         )
 
 
-def bench_reslice(repeats, rng):
+def bench_reslice(repeats, rng, engines):
     coarse = rng.integers(0, 255, (32, 32, 32)).astype(np.float32)
     data = np.clip(ndimage.zoom(coarse, 8, order=1), 0, 255).astype(np.uint8)
     noise = rng.integers(-20, 20, data.shape).astype(np.int16)
@@ -88,17 +89,19 @@ def bench_reslice(repeats, rng):
     plane[:3, 3] = [6.0, 8.0, 5.0]
     lab = Volume((data > 128).astype(np.uint8), vol.origin, vol.spacing, vol.directions)
     for name, v, order in (("trilinear (image)", vol, 1), ("nearest (labels)", lab, 0)):
-        reslice(v, plane, 512, 512, order=order)
-        ts = []
-        for _ in range(repeats):
-            t = time.perf_counter()
-            reslice(v, plane, 512, 512, order=order)
-            ts.append(time.perf_counter() - t)
-        ts = np.asarray(ts) * 1e3
-        print(
-            f"  reslice 512x512 from 256^3 uint8, {name}: median {np.median(ts):.1f} ms, "
-            f"best {ts.min():.1f} ms, p90 {np.percentile(ts, 90):.1f} ms (60 Hz budget 16.7 ms)"
-        )
+        for engine in engines:
+            reslice(v, plane, 512, 512, order=order, engine=engine)
+            ts = []
+            for _ in range(repeats):
+                t = time.perf_counter()
+                reslice(v, plane, 512, 512, order=order, engine=engine)
+                ts.append(time.perf_counter() - t)
+            ts = np.asarray(ts) * 1e3
+            print(
+                f"  reslice 512x512 from 256^3 uint8, {name}, {engine:9}: median "
+                f"{np.median(ts):.2f} ms, best {ts.min():.2f} ms, p90 {np.percentile(ts, 90):.2f}"
+                " ms (goal 2 ms; 60 Hz budget 16.7 ms)"
+            )
 
 
 def bench_reconstruction(shared: Path):
@@ -187,21 +190,22 @@ def bench_load(shared: Path, rng):
             )
 
 
-def bench_case(path: Path):
+def bench_case(path: Path, engines):
     """render + contours + target check at every target of a real case (e.g. a bundled one)."""
     t = time.perf_counter()
     case = load_case(path)
     print(f"  load_case {path.name}: {(time.perf_counter() - t) * 1e3:.0f} ms")
-    variants = [("reslice", True), ("frame", True)]
+    variants = [("reslice", True, k) for k in engines] + [("frame", True, engines[-1])]
     if case.fibres is not None:  # the cost of the anisotropy: the same without it
-        variants.insert(1, ("reslice", False))
-    for source, aniso in variants:
+        variants[len(engines) : len(engines)] = [("reslice", False, k) for k in engines]
+    for source, aniso, kernels in variants:
         if (source == "frame" and case.frames is None) or (
             source == "reslice" and case.volume is None
         ):
             continue
-        engine = ImageEngine(case, source=source, anisotropy=aniso)
+        engine = ImageEngine(case, source=source, anisotropy=aniso, kernels=kernels)
         label = source if aniso or source == "frame" else "plain"
+        label = f"{label} {kernels}" if source == "reslice" else label
         for target in case.targets:
             tr, tc = [], []
             for k in range(15):
@@ -215,7 +219,7 @@ def bench_case(path: Path):
                 tc.append(time.perf_counter() - t1)
                 tr.append(t1 - t0)
             print(
-                f"    {label:7} {target.id}: {img.pixels.shape[1]}x{img.pixels.shape[0]} px, "
+                f"    {label:17} {target.id}: {img.pixels.shape[1]}x{img.pixels.shape[0]} px, "
                 f"render {min(tr) * 1e3:.1f} ms best / {statistics.median(tr) * 1e3:.1f} median, "
                 f"contours+check ({len(outlines)} structures) {min(tc) * 1e3:.1f} / "
                 f"{statistics.median(tc) * 1e3:.1f} ms"
@@ -232,16 +236,25 @@ def main(argv=None) -> int:
     ap.add_argument("--shared", type=Path, default=shared_dir(), help="the shared data folder")
     ap.add_argument("--case", type=Path, action="append", default=[],
                     help="also time render + contours on this case (repeatable)")  # fmt: skip
+    ap.add_argument("--engine", default="reference,fast",
+                    help="render kernels to time, comma-separated: reference (scipy/numpy), "
+                    "fast (compiled, firmware/render/); both by default")  # fmt: skip
     args = ap.parse_args(argv)
+    engines = [e.strip() for e in args.engine.split(",") if e.strip()]
+    for e in engines:
+        try:
+            check_engine(e)
+        except (ValueError, KernelLibraryError) as err:
+            ap.error(str(err))
     rng = np.random.default_rng(0)
     print(f"husp bench images (numpy {np.__version__}; times are wall clock on this machine)")
     bench_nearest([int(x) for x in args.frames.split(",")], args.queries, rng)
     print("reslice")
-    bench_reslice(args.repeats, rng)
+    bench_reslice(args.repeats, rng, engines)
     print("case load")
     bench_load(args.shared, rng)
     for path in args.case:
-        bench_case(path)
+        bench_case(path, engines)
     if not args.skip_reconstruction:
         print("reconstruction")
         bench_reconstruction(args.shared)

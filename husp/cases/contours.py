@@ -23,28 +23,52 @@ class Contour:
 
 
 def trace_mask(
-    mask: np.ndarray, min_points: int = 3, offset=(0, 0), shape=None
+    mask: np.ndarray, min_points: int = 3, offset=(0, 0), shape=None, grid=None
 ) -> list[np.ndarray]:
     """Closed outlines of a boolean (H, W) mask, in (column, row) pixel coordinates. `mask`
-    may be a crop at `offset` (row, column) of an image of `shape`."""
+    may be a crop at `offset` (row, column) of an image of `shape`. `grid`: pixel_grid() of
+    at least the crop's size plus 2, to share between the structures of one image."""
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
         return []
     cols = np.flatnonzero(mask.any(axis=0))
     r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
     # trace only the structure's bounding box (padded by one pixel so outlines close)
-    padded = np.pad(mask[r0:r1, c0:c1].astype(np.float32), 1)
-    gen = contourpy.contour_generator(z=padded, line_type=contourpy.LineType.Separate)
+    padded = np.zeros((r1 - r0 + 2, c1 - c0 + 2), np.float64)
+    padded[1:-1, 1:-1] = mask[r0:r1, c0:c1]
+    gen = _generator(padded, grid)
     h, w = shape if shape is not None else mask.shape
     shift = (c0 + offset[1] - 1.0, r0 + offset[0] - 1.0)
     out = []
     for line in gen.lines(0.5):
         if len(line) >= min_points:
             pts = np.asarray(line, dtype=np.float64) + shift
-            pts[:, 0] = np.clip(pts[:, 0], 0, w - 1)
-            pts[:, 1] = np.clip(pts[:, 1], 0, h - 1)
-            out.append(pts)
+            out.append(np.clip(pts, 0.0, (w - 1.0, h - 1.0), out=pts))
     return out
+
+
+def pixel_grid(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """x (column) and y (row) coordinates of an h x w pixel grid, as read-only broadcast
+    views: a crop's grid is a slice of them."""
+    x = np.broadcast_to(np.arange(w, dtype=np.float64), (h, w))
+    y = np.broadcast_to(np.arange(h, dtype=np.float64)[:, None], (h, w))
+    return x, y
+
+
+def _generator(z: np.ndarray, grid=None) -> contourpy.SerialContourGenerator:
+    """contourpy's serial marching squares on z (the grid is the pixel grid): the generator
+    class itself, as contourpy.contour_generator(z=z, line_type=Separate) builds it, without
+    that function's checks and masked-array handling -- most of its cost on a small crop
+    (the same lines: tests/test_case_contours_fast.py)."""
+    h, w = z.shape
+    if grid is None or grid[0].shape[0] < h or grid[0].shape[1] < w:
+        grid = pixel_grid(h, w)
+    x, y = grid[0][:h, :w], grid[1][:h, :w]
+    return contourpy.SerialContourGenerator(
+        x, y, z, None, corner_mask=True, line_type=contourpy.LineType.Separate,
+        fill_type=contourpy.FillType.OuterCode, quad_as_tri=False,
+        z_interp=contourpy.ZInterp.Linear,
+    )  # fmt: skip
 
 
 def trace_labels(labels: np.ndarray, structures: list[Structure]) -> list[Contour]:
@@ -54,12 +78,13 @@ def trace_labels(labels: np.ndarray, structures: list[Structure]) -> list[Contou
     lab = labels if np.issubdtype(labels.dtype, np.integer) else labels.astype(np.int64)
     boxes = ndimage.find_objects(np.clip(lab, 0, None))  # one pass: every label's box
     out = []
+    grid = pixel_grid(lab.shape[0] + 2, lab.shape[1] + 2)
     for s in structures:
         if s.label is None or s.label > len(boxes) or boxes[s.label - 1] is None:
             continue
         box = boxes[s.label - 1]
         lines = trace_mask(lab[box] == s.label, offset=(box[0].start, box[1].start),
-                           shape=lab.shape)  # fmt: skip
+                           shape=lab.shape, grid=grid)  # fmt: skip
         if lines:
             out.append(Contour(s.name, s.kind, s.colour, lines))
     return out

@@ -93,6 +93,7 @@ class ImageEngine:
         if anisotropy and case.fibres is not None and case.labels is not None:
             self.anisotropy = Anisotropy(case.structures, case.fibres, labels=case.labels)
         self._label_cache: tuple[bytes, np.ndarray] | None = None
+        self._trace_cache: tuple[tuple, list[Contour]] | None = None
         self.index: FrameIndex | None = None
         if case.frames is not None:
             m_pad = self.recording_to_pad[None] @ case.frames.image_to_recording
@@ -160,7 +161,21 @@ class ImageEngine:
         if case.labels is None:
             return []
         h, w = img.pixels.shape
-        return trace_labels(self.label_image(img.image_to_recording, w, h), case.structures)
+        return self.trace(self.label_image(img.image_to_recording, w, h))
+
+    def trace(self, labels: np.ndarray, names: frozenset[str] | None = None) -> list[Contour]:
+        """The outlines in a label image (of the structures named, or all). The last answer is
+        kept: a probe held still shows the same labels frame after frame (the pose moves by
+        sensor noise), and tracing is the costliest part of a frame."""
+        key = (names, labels.shape, labels.dtype.str, labels.tobytes())
+        if self._trace_cache is not None and self._trace_cache[0] == key:
+            return list(self._trace_cache[1])
+        structures = self.case.structures
+        if names is not None:
+            structures = [s for s in structures if s.name in names]
+        out = trace_labels(labels, structures)
+        self._trace_cache = (key, out)
+        return list(out)
 
     def label_image(self, plane: np.ndarray, w: int, h: int) -> np.ndarray:
         """The structure labels under an image plane (`plane`: image-to-recording, as a

@@ -38,7 +38,7 @@ class LiveCase:
         self._meshes: dict[str, bytes] | None = None
         self._mesh_lock = threading.Lock()
         self.p_from_r = self.engine.recording_to_pad
-        self.required = {n for t in case.targets for n in t.required_structures}
+        self.required = frozenset(n for t in case.targets for n in t.required_structures)
 
     @property
     def id(self) -> str:
@@ -76,8 +76,6 @@ class LiveCase:
 
     def _required_outlines(self, img) -> list:
         """Outlines of the structures some target requires, in the image shown."""
-        from husp.cases.contours import trace_labels
-
         case = self.case
         if not self.required:
             return []
@@ -86,7 +84,7 @@ class LiveCase:
         h, w = img.pixels.shape
         # the render's own label image (its anisotropy resliced it): not a second reslice
         lab = self.engine.label_image(img.image_to_recording, w, h)
-        return trace_labels(lab, [s for s in case.structures if s.name in self.required])
+        return self.engine.trace(lab, self.required)
 
     def target_state(self, pp, outlines: list, target_id: str | None) -> dict | None:
         """The box: the chosen target's state (or the nearest target's), and what remains."""
