@@ -9,6 +9,12 @@ requestAnimationFrame after it put that pose's image on the canvas. Printed: med
 share: decode, render, encode). Also the cost of the two frame encodings (raw, PNG).
 
     husp bench latency [--rates 30 100] [--seconds 10] [--encoding raw|png] [--cases DIR]
+                       [--engines reference fast]
+
+Each run is made with the server's render kernels set (HUSP_RENDER_ENGINE): `reference`
+(scipy/numpy) and `fast` (compiled, firmware/render/), so before and after print in one
+run; then the server's time per frame stage by stage (reslice, labels, anisotropy,
+contours, target check, encode) for each.
 """
 
 import argparse
@@ -57,13 +63,20 @@ def wait_for(pred, timeout: float, what: str):
 
 
 def measure(
-    rate: float, seconds: float, encoding: str, cases: Path, case_id: str | None, view3d: bool
+    rate: float,
+    seconds: float,
+    encoding: str,
+    cases: Path,
+    case_id: str | None,
+    view3d: bool,
+    engine: str = "fast",
 ) -> dict:
     port = free_port()
     server = subprocess.Popen(
         [sys.executable, "-m", "husp.cli", "serve", "--probe", "virtual", "--rate", str(rate),
          "--port", str(port), "--cases", str(cases)],
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "HUSP_RENDER_ENGINE": engine},  # the server's render kernels
     )  # fmt: skip
     base = f"http://127.0.0.1:{port}"
     profile = tempfile.mkdtemp(prefix="husp-bench-chromium-")
@@ -109,6 +122,77 @@ def measure(
         except subprocess.TimeoutExpired:
             server.kill()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def _median_ms(fn, n: int = 30) -> float:
+    ts = []
+    for k in range(n):
+        t0 = time.perf_counter()
+        fn(k)
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts) * 1e3)
+
+
+def frame_stages(cases: Path, case_id: str | None, engines: list[str]) -> list[str]:
+    """Where a frame's server time goes, stage by stage, per render engine: median ms over
+    poses stepping 0.1 mm (every frame a new image, as under a moving hand)."""
+    from husp.server.library import CaseLibrary
+
+    lib = CaseLibrary(cases)
+    live = lib.get(case_id or lib.ids()[0])
+    engine = live.engine
+    lines = [f"  {live.id}, {engine.width_px}x{engine.height_px} px, "
+             f"{len(live.case.structures)} structures, source {engine.source}:"]  # fmt: skip
+    for kernels in engines:
+        stages = _stages(live, kernels)
+        parts = ", ".join(f"{k} {v:.2f}" for k, v in stages.items() if k != "whole")
+        lines.append(
+            f"    {kernels:9}: {parts} ms; whole frame (contours on) {stages['whole']:.2f} ms"
+        )
+    return lines
+
+
+def _stages(live, kernels: str) -> dict[str, float]:
+    from husp.cases.contours import trace_labels
+    from husp.cases.reslice import reslice
+    from husp.server import shapes
+    from husp.server.frames import encode_frame
+    from husp.server.pose import Pose
+
+    case, engine = live.case, live.engine
+    engine.kernels = kernels
+    t = case.targets[0].pose if case.targets else Pose()
+    w, h = engine.width_px, engine.height_px
+
+    def pose(k: int) -> Pose:
+        return Pose(x_mm=t.x_mm + 0.1 * (k % 20), y_mm=t.y_mm, roll_deg=t.roll_deg,
+                    pitch_deg=t.pitch_deg, yaw_deg=t.yaw_deg)  # fmt: skip
+
+    plane = engine.plane(pose(0))
+    stages: dict[str, float] = {}
+    if case.volume is not None:
+        stages["reslice"] = _median_ms(
+            lambda k: reslice(case.volume, engine.plane(pose(k)), w, h, 1, engine=kernels)
+        )
+    if case.labels is not None:
+        stages["labels"] = _median_ms(
+            lambda k: reslice(case.labels, engine.plane(pose(k)), w, h, 0, engine=kernels)
+        )
+        lab = reslice(case.labels, plane, w, h, 0, engine=kernels)
+        if engine.anisotropy is not None and case.volume is not None:
+            px = reslice(case.volume, plane, w, h, 1, engine=kernels)
+            stages["anisotropy"] = _median_ms(
+                lambda k: engine.anisotropy.apply(px, lab, plane, engine=kernels)
+            )
+        stages["contours"] = _median_ms(lambda k: trace_labels(lab, case.structures))
+    img = engine.render(pose(0))
+    outlines = engine.contours(pose(0), img)
+    stages["target"] = _median_ms(lambda k: live.target_state(pose(0), outlines, None))
+    header = shapes.frame_header(img, live.plane(pose(0), img), outlines, None)
+    meta = shapes.frame(header, live.id, pose(0), 0)
+    stages["encode"] = _median_ms(lambda k: encode_frame(meta, img.pixels, "raw"))
+    stages["whole"] = _median_ms(lambda k: live.frame(pose(k), contours=True))
+    return stages
 
 
 def encoding_costs(cases: Path, case_id: str | None) -> list[str]:
@@ -157,6 +241,10 @@ def main() -> int:
         help="the whole page (3D view on: software GL in headless Chromium), the image path "
         "alone (?3d=off), or both (default)",
     )
+    ap.add_argument("--engines", nargs="+", choices=["reference", "fast"],
+                    default=["reference", "fast"],
+                    help="the server's render kernels: reference (scipy/numpy), fast "
+                    "(compiled, firmware/render/); both by default, in this order")  # fmt: skip
     args = ap.parse_args()
     if not (REPO / "web" / "dist" / "index.html").is_file():
         print("husp bench latency: the web app is not built (web/dist): run `make web`",
@@ -172,19 +260,22 @@ def main() -> int:
     )
     print(f"{'rate':>7} {'frames':>7} {'drawn':>6}  {'source->drawn':>24}  {'source->sent':>24}")
     print(f"{'':>22}  {'median':>11} {'p99':>12}  {'median':>11} {'p99':>12}")
-    runs = [(r, v) for v in ([True, False] if args.views == "both" else [args.views == "full"])
-            for r in args.rates]  # fmt: skip
-    for rate, view3d in runs:
-        r = measure(rate, args.seconds, args.encoding, args.cases, args.case, view3d)
+    views = [True, False] if args.views == "both" else [args.views == "full"]
+    runs = [(e, r, v) for e in args.engines for v in views for r in args.rates]
+    for engine, rate, view3d in runs:
+        r = measure(rate, args.seconds, args.encoding, args.cases, args.case, view3d, engine)
         d, s = r["source_to_drawn"], r["source_to_sent"]
         nan = float("nan")
         print(
             f"{rate:5.0f}Hz {r['probe_frames']:7d} {d['count']:6d}"
             f"  {d.get('median_ms', nan):8.2f} ms {d.get('p99_ms', nan):9.2f} ms"
             f"  {s.get('median_ms', nan):8.2f} ms {s.get('p99_ms', nan):9.2f} ms"
-            f"  {'full page' if view3d else 'image only'}"
+            f"  {'full page' if view3d else 'image only'}, {engine}"
             f"  (drops {r['probe_drops']}, CRC errors {r['crc_errors']}, case {r['case']})"
         )
+    print("server time per frame, by stage (median ms):")
+    for line in frame_stages(args.cases, args.case, args.engines):
+        print(line)
     print("frame encodings (one frame of the first target, contours on):")
     for line in encoding_costs(args.cases, args.case):
         print(line)

@@ -20,7 +20,7 @@ import struct
 
 import numpy as np
 
-from husp.server.jsonsafe import dumps
+from husp.server.jsonsafe import dumps_bytes
 
 MAGIC = b"HUSF"
 
@@ -36,7 +36,7 @@ def encode_frame(meta: dict, image: np.ndarray, encoding: str = "raw") -> bytes:
         pixels = encode_png(img)
     else:
         raise ValueError(f"unknown frame encoding {encoding!r} (raw, png)")
-    js = dumps(meta).encode()  # no NaN/Infinity: the page could not parse them
+    js = dumps_bytes(meta)  # no NaN/Infinity: the page could not parse them
     pad = (-(8 + len(js))) % 4
     return MAGIC + struct.pack("<I", len(js) + pad) + js + b" " * pad + pixels
 

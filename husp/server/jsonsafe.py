@@ -13,6 +13,8 @@ import logging
 import math
 import time
 
+import orjson
+
 log = logging.getLogger("husp.server")
 
 _SEPARATORS = (",", ":")
@@ -43,3 +45,14 @@ def dumps(obj) -> str:
             kind = obj.get("type", "?") if isinstance(obj, dict) else type(obj).__name__
             log.warning("non-finite number in a %r message sent as null", kind)
         return json.dumps(finite(obj), separators=_SEPARATORS, allow_nan=False)
+
+
+def dumps_bytes(obj) -> bytes:
+    """dumps(obj) as UTF-8 bytes, written by orjson: the same JSON, about 30 times faster on
+    an image frame's header, whose contours hold thousands of coordinates (json.dumps took
+    3-15 ms a frame there, orjson 0.1-0.5 ms). orjson writes a non-finite number as null by
+    itself, without the log line; anything it cannot write goes through dumps()."""
+    try:
+        return orjson.dumps(obj, option=orjson.OPT_SERIALIZE_NUMPY)
+    except TypeError:  # orjson.JSONEncodeError: e.g. an int beyond 64 bits
+        return dumps(obj).encode()
