@@ -33,6 +33,7 @@ from husp.cases import (
     load_case,
     save_case,
 )
+from husp.cases.contours import trace_labels
 from husp.cases.engine import ImageEngine
 from husp.cases.kernel import KernelLibraryError, check_engine
 from husp.cases.nearest import FrameIndex, pose_distance
@@ -207,7 +208,7 @@ def bench_case(path: Path, engines):
         label = source if aniso or source == "frame" else "plain"
         label = f"{label} {kernels}" if source == "reslice" else label
         for target in case.targets:
-            tr, tc = [], []
+            tr, tc, tt = [], [], []
             for k in range(15):
                 tp = target.pose
                 pose = ProbePose(tp.x_mm + 0.1 * k, tp.y_mm, tp.roll_deg, tp.pitch_deg, tp.yaw_deg)
@@ -218,11 +219,22 @@ def bench_case(path: Path, engines):
                 engine.check_target(pose, target, outlines)
                 tc.append(time.perf_counter() - t1)
                 tr.append(t1 - t0)
+                if case.labels is not None:  # the tracing itself, without the kept answer
+                    h, w = img.pixels.shape
+                    lab = engine.label_image(img.image_to_recording, w, h)
+                    t2 = time.perf_counter()
+                    trace_labels(lab, case.structures)
+                    tt.append(time.perf_counter() - t2)
+            traced = (
+                f", tracing alone {min(tt) * 1e3:.1f} / {statistics.median(tt) * 1e3:.1f}"
+                if tt
+                else ""
+            )
             print(
                 f"    {label:17} {target.id}: {img.pixels.shape[1]}x{img.pixels.shape[0]} px, "
                 f"render {min(tr) * 1e3:.1f} ms best / {statistics.median(tr) * 1e3:.1f} median, "
-                f"contours+check ({len(outlines)} structures) {min(tc) * 1e3:.1f} / "
-                f"{statistics.median(tc) * 1e3:.1f} ms"
+                f"contours+check ({len(outlines)} structures; the last trace kept) "
+                f"{min(tc) * 1e3:.1f} / {statistics.median(tc) * 1e3:.1f}{traced} ms"
             )
 
 
