@@ -47,36 +47,40 @@ def _random_poses(rng, n):
     return pos, rot
 
 
-def bench_nearest(sizes, queries, rng):
-    print("nearest-frame lookup (pose distance: mm + 0.5 mm/deg; cKDTree + exact re-ranking)")
+def bench_nearest(sizes, queries, rng, engines):
+    """`reference`: the cKDTree search; `fast`: the compiled grid search (the same frame)."""
+    kinds = [{"reference": "kdtree", "fast": "grid"}[e] for e in engines]
+    print("nearest-frame lookup (pose distance: mm + 0.5 mm/deg; exact; kdtree = cKDTree + "
+          "re-ranking, grid = compiled cell rings)")  # fmt: skip
     for n in sizes:
         pos, rot = _random_poses(rng, n)
-        t0 = time.perf_counter()
-        index = FrameIndex(pos, rot)
-        build = time.perf_counter() - t0
         qp, qr = _random_poses(rng, queries)
         # a hand sweeping slowly: consecutive queries close together (what the app does)
         walk_p = np.cumsum(rng.normal(0, 0.3, (queries, 3)) * [1, 1, 0], axis=0)
-        times, sel_times = [], []
-        for i in range(queries):
-            t = time.perf_counter()
-            index.nearest(qp[i], qr[i])
-            times.append(time.perf_counter() - t)
-        for i in range(queries):
-            t = time.perf_counter()
-            index.select(walk_p[i], qr[0])
-            sel_times.append(time.perf_counter() - t)
         nb = min(queries, 50)
         t = time.perf_counter()
         for i in range(nb):
             int(np.argmin(pose_distance(pos, rot, qp[i], qr[i])))
         brute = (time.perf_counter() - t) / nb
-        us = np.asarray(times) * 1e6
-        print(
-            f"  {n:>7} frames: build {build * 1e3:7.1f} ms | nearest {np.median(us):7.1f} µs "
-            f"median, {np.percentile(us, 99):7.1f} µs p99 | select (sweep) "
-            f"{np.median(sel_times) * 1e6:7.1f} µs | brute force {brute * 1e6:9.1f} µs"
-        )
+        for kind in kinds:
+            t0 = time.perf_counter()
+            index = FrameIndex(pos, rot, index=kind)
+            build = time.perf_counter() - t0
+            times, sel_times = [], []
+            for i in range(queries):
+                t = time.perf_counter()
+                index.nearest(qp[i], qr[i])
+                times.append(time.perf_counter() - t)
+            for i in range(queries):
+                t = time.perf_counter()
+                index.select(walk_p[i], qr[0])
+                sel_times.append(time.perf_counter() - t)
+            us = np.asarray(times) * 1e6
+            print(
+                f"  {n:>7} frames, {kind:6}: build {build * 1e3:7.1f} ms | nearest "
+                f"{np.median(us):7.1f} µs median, {np.percentile(us, 99):7.1f} µs p99 | select "
+                f"(sweep) {np.median(sel_times) * 1e6:7.1f} µs | brute force {brute * 1e6:9.1f} µs"
+            )
 
 
 def bench_reslice(repeats, rng, engines):
@@ -260,7 +264,7 @@ def main(argv=None) -> int:
             ap.error(str(err))
     rng = np.random.default_rng(0)
     print(f"husp bench images (numpy {np.__version__}; times are wall clock on this machine)")
-    bench_nearest([int(x) for x in args.frames.split(",")], args.queries, rng)
+    bench_nearest([int(x) for x in args.frames.split(",")], args.queries, rng, engines)
     print("reslice")
     bench_reslice(args.repeats, rng, engines)
     print("case load")

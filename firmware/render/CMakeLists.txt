@@ -1,6 +1,6 @@
 # husp_render: the image engine's per-frame kernels (docs/image-engine.md §2b): reslice and
-# anisotropy. Host builds also make libhusp_render.so, which husp/cases/kernel.py loads.
-set(HUSP_RENDER_SOURCES husp_reslice.c husp_anisotropy.c)
+# anisotropy, nearest frame. Host builds also make libhusp_render.so, which husp/cases/kernel.py loads.
+set(HUSP_RENDER_SOURCES husp_reslice.c husp_anisotropy.c husp_nearest.c)
 
 add_library(husp_render STATIC ${HUSP_RENDER_SOURCES})
 target_include_directories(husp_render PUBLIC ${PROJECT_SOURCE_DIR})

@@ -48,6 +48,22 @@ class CAnisotropy(ctypes.Structure):
     ]
 
 
+class CFrameGrid(ctypes.Structure):
+    """Mirror of HuspFrameGrid (firmware/render/husp_nearest.h)."""
+
+    _fields_ = [
+        ("position", ctypes.c_void_p),
+        ("rotation", ctypes.c_void_p),
+        ("cell_start", ctypes.c_void_p),
+        ("nx", ctypes.c_int64),
+        ("ny", ctypes.c_int64),
+        ("x0", ctypes.c_double),
+        ("y0", ctypes.c_double),
+        ("cell", ctypes.c_double),
+        ("deg_weight_mm", ctypes.c_double),
+    ]
+
+
 def library_path() -> Path:
     env = os.environ.get("HUSP_RENDER_LIB")
     return Path(env) if env else firmware_build_dir() / "libhusp_render.so"
@@ -72,6 +88,10 @@ def load_library() -> ctypes.CDLL:
                 fn.restype = ctypes.c_int
             lib.husp_anisotropy_u8.argtypes = [ctypes.POINTER(CAnisotropy), vp, vp, i32, i32, i32]
             lib.husp_anisotropy_u8.restype = ctypes.c_int
+            f64x3, f64x9 = ctypes.c_double * 3, ctypes.c_double * 9
+            lib.husp_nearest_frame.argtypes = [ctypes.POINTER(CFrameGrid), f64x3, f64x9,
+                                               ctypes.POINTER(ctypes.c_double)]  # fmt: skip
+            lib.husp_nearest_frame.restype = ctypes.c_int64
             _lib = lib
         return _lib
 
@@ -157,3 +177,18 @@ def anisotropy_apply(c: CAnisotropy, pixels: np.ndarray, labels: np.ndarray) -> 
     )
     if rc != 0:
         raise ValueError(f"anisotropy kernel refused its arguments ({rc})")
+
+
+_f64x3, _f64x9 = ctypes.c_double * 3, ctypes.c_double * 9
+
+
+def nearest_frame(grid: CFrameGrid, position, rotation) -> tuple[int, float]:
+    """(sorted index, distance) of the nearest frame of `grid`; (-1, inf) when the query is
+    not finite."""
+    p = np.asarray(position, dtype=np.float64).reshape(3)
+    r = np.asarray(rotation, dtype=np.float64).reshape(9)
+    dist = ctypes.c_double(np.inf)
+    i = load_library().husp_nearest_frame(
+        ctypes.byref(grid), _f64x3(*p.tolist()), _f64x9(*r.tolist()), ctypes.byref(dist)
+    )
+    return int(i), float(dist.value)

@@ -12,6 +12,13 @@ Index: a scipy cKDTree over the embedding e = [p, c·vec(R)], c = w·(180/π)/�
 query in the embedding followed by exact re-ranking is exact once the k-th embedding
 distance is at least the best exact distance found (k doubles until then).
 
+Two searches give the same frame (docs/image-engine.md §2b): `index="grid"`, the compiled
+kernel of firmware/render/husp_nearest.c over frames bucketed in square cells of the pad's
+(x, y) (rings of cells outwards until the ring is farther than the best frame), and
+`index="kdtree"`, the cKDTree search above. The default takes the grid where the kernel is
+built and the frames are spread over the pad (no cell holds more than MAX_CELL_FRAMES), else
+the tree.
+
 Hysteresis: `FrameIndex.select` keeps the frame it showed last unless another frame is
 nearer by more than `hysteresis_mm` (in units of d), so the image does not flicker between
 two nearly equidistant frames.
@@ -22,7 +29,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from husp.cases import kernel
 from husp.rotations import rotation_angle_deg
+
+FRAMES_PER_CELL = 8  # the grid's cell size: about this many frames a cell, spread evenly
+MAX_CELL_FRAMES = 4096  # frames heaped in one spot (a fan sweep): the tree searches better
 
 
 def pose_distance(p1, r1, p2, r2, deg_weight_mm: float = 0.5) -> np.ndarray:
@@ -37,6 +48,7 @@ class FrameIndex:
         rotations: np.ndarray,
         deg_weight_mm: float = 0.5,
         hysteresis_mm: float = 0.5,
+        index: str | None = None,
     ):
         self.positions = np.asarray(positions, dtype=np.float64)
         self.rotations = np.asarray(rotations, dtype=np.float64)
@@ -48,8 +60,46 @@ class FrameIndex:
         self.deg_weight_mm = float(deg_weight_mm)
         self.hysteresis_mm = float(hysteresis_mm)
         self._c = self.deg_weight_mm * (180.0 / np.pi) / np.sqrt(2.0)
-        self._tree = cKDTree(self._embed(self.positions, self.rotations))
+        if index not in (None, "grid", "kdtree"):
+            raise ValueError(f"unknown frame index {index!r} (grid, kdtree)")
+        if not np.isfinite(self.positions).all() or not np.isfinite(self.rotations).all():
+            raise ValueError("frame poses must be finite")
+        self._grid = None
+        if index != "kdtree" and kernel.available():
+            self._grid = self._build_grid()
+        if index == "grid" and self._grid is None:
+            kernel.load_library()  # KernelLibraryError names the missing library
+            raise ValueError(f"frames heaped in one spot: more than {MAX_CELL_FRAMES} in a cell")
+        self.kind = "grid" if self._grid is not None else "kdtree"
+        self._tree = None
+        if self._grid is None:
+            self._tree = cKDTree(self._embed(self.positions, self.rotations))
         self.current: int | None = None
+
+    def _build_grid(self) -> kernel.CFrameGrid | None:
+        """Frames sorted by cell for the compiled search; None if they heap in one spot."""
+        n = len(self)
+        xy = self.positions[:, :2]
+        lo, span = xy.min(axis=0), np.ptp(xy, axis=0)
+        area = float(max(span[0], 1e-3) * max(span[1], 1e-3))
+        cell = max(np.sqrt(area * FRAMES_PER_CELL / n), 1e-3)
+        nx, ny = (np.floor(span / cell).astype(np.int64) + 1).tolist()
+        ij = np.floor((xy - lo) / cell).astype(np.int64)
+        ij = np.minimum(ij, [nx - 1, ny - 1])
+        key = ij[:, 0] * ny + ij[:, 1]
+        counts = np.bincount(key, minlength=nx * ny)
+        if counts.max() > MAX_CELL_FRAMES:
+            return None
+        self._order = np.argsort(key, kind="stable")
+        self._grid_pos = np.ascontiguousarray(self.positions[self._order])
+        self._grid_rot = np.ascontiguousarray(self.rotations[self._order].reshape(n, 9))
+        self._cell_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        g = kernel.CFrameGrid()
+        g.position, g.rotation = self._grid_pos.ctypes.data, self._grid_rot.ctypes.data
+        g.cell_start = self._cell_start.ctypes.data
+        g.nx, g.ny, g.x0, g.y0, g.cell = nx, ny, float(lo[0]), float(lo[1]), float(cell)
+        g.deg_weight_mm = self.deg_weight_mm
+        return g
 
     def __len__(self) -> int:
         return self.positions.shape[0]
@@ -67,6 +117,11 @@ class FrameIndex:
 
     def nearest(self, position, rotation) -> tuple[int, float]:
         """The exactly nearest frame under the pose distance: (index, distance)."""
+        if self._grid is not None:
+            i, d = kernel.nearest_frame(self._grid, position, rotation)
+            if i < 0:
+                raise ValueError("the query pose must be finite")
+            return int(self._order[i]), d
         q = self._embed(position, rotation)[0]
         n = len(self)
         k = min(8, n)
