@@ -19,3 +19,7 @@ endif()
 add_executable(test_render_reslice tests/test_reslice.c)
 target_link_libraries(test_render_reslice PRIVATE husp_render)
 add_test(NAME render_reslice COMMAND test_render_reslice)
+
+add_executable(test_render_nearest tests/test_nearest.c)
+target_link_libraries(test_render_nearest PRIVATE husp_render)
+add_test(NAME render_nearest COMMAND test_render_nearest)
