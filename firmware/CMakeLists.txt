@@ -19,7 +19,7 @@ enable_testing()
 include_directories(${CMAKE_CURRENT_SOURCE_DIR})
 
 # One folder a module; each adds its library, programs and tests.
-foreach(module fusion drivers calib wire huspd tests fuzz)
+foreach(module imu fusion drivers calib wire huspd tests fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     # Module build trees go under modules/, so a program may carry its module's name
     # (build/firmware/huspd is the daemon, not a folder).

@@ -56,7 +56,7 @@ set_tests_properties(calib_huspcal_refuse PROPERTIES FIXTURES_REQUIRED hc_cal
   FIXTURES_SETUP hc_refused PASS_REGULAR_EXPRESSION "refused: step rotation: .*coverage.*left unchanged")
 set_tests_properties(calib_huspcal_kept PROPERTIES FIXTURES_REQUIRED "hc_cal;hc_refused")
 set_tests_properties(calib_huspcal_check_file PROPERTIES FIXTURES_REQUIRED "hc_cal;hc_refused"
-  PASS_REGULAR_EXPRESSION "valid, format 1, probe husp-test-01.*hard iron")
+  PASS_REGULAR_EXPRESSION "valid, format 2, probe husp-test-01.*hard iron")
 set_tests_properties(calib_huspcal_check_foreign PROPERTIES FIXTURES_REQUIRED hc_streams
   PASS_REGULAR_EXPRESSION "good.csv refused: ")
 set_tests_properties(calib_huspcal_help PROPERTIES PASS_REGULAR_EXPRESSION "SYNOPSIS.*EXIT STATUS")

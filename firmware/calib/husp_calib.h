@@ -10,7 +10,7 @@
  * and process covariances from.
  *
  * The file (docs/calibration.md): text, "key = value" lines, first line the magic and
- * format version "HUSP-CALIBRATION 1", last line "crc32 = 0x........" over every byte
+ * format version "HUSP-CALIBRATION 2", last line "crc32 = 0x........" over every byte
  * before it. Loading a corrupt, truncated, foreign or newer-version file fails with a
  * message and leaves the caller's calibration untouched; saving writes PATH.tmp, fsyncs
  * it and rename()s it over PATH, so a crash never leaves half a file. */
@@ -23,7 +23,10 @@
 #include "drivers/husp_mpu9150.h"
 
 #define HUSP_CALIB_MAGIC "HUSP-CALIBRATION"
-#define HUSP_CALIB_FORMAT_VERSION 1
+/* Version 2 added imu_settings (the chip settings the calibration was made with); version
+ * 1 files are still read, their settings unknown (imu_known 0). */
+#define HUSP_CALIB_FORMAT_VERSION 2
+#define HUSP_CALIB_OLDEST_VERSION 1
 #define HUSP_CALIB_DEFAULT_PATH "/etc/husp/calibration.txt" /* huspcal writes, huspd reads */
 #define HUSP_CALIB_FILE_MAX 8192 /* bytes; a larger file is not a calibration file */
 
@@ -51,6 +54,8 @@ typedef struct HuspCalibration {
     float mag_residual;     /* RMS of (|m_cal| - field) / field over the rotation */
     float mag_coverage;     /* fraction of direction bins covered, 0..1 */
     float temp_c;           /* die temperature during the rest phase */
+    HuspImuSettings imu;    /* chip settings the calibration was made with (imu_known) */
+    uint32_t imu_known;     /* 0: a version-1 file, settings not recorded */
 } HuspCalibration;
 
 /* Identity calibration (no correction, variances 0, parts 0, id "unknown"). */
@@ -58,6 +63,15 @@ void husp_calib_identity(HuspCalibration *cal);
 /* Apply the parts present to a driver sample in place (mag only if mag_valid). */
 void husp_calib_apply(const HuspCalibration *cal, HuspMpu9150Sample *sample);
 void husp_calib_apply_vectors(const HuspCalibration *cal, float gyr[3], float acc[3], float mag[3]);
+
+/* NULL when a calibration may be used with the chip running at settings `run`, else why
+ * not, in a sentence naming both settings and the remedy (written to buf). A calibration
+ * whose settings are unknown (version 1) is usable: its biases, offsets and iron are in SI
+ * units; only its noise variances are then not trusted (husp_calib_variances_usable). */
+const char *husp_calib_settings_mismatch(const HuspCalibration *cal, const HuspImuSettings *run,
+                                         char *buf, size_t nbuf);
+/* True when the calibration's measured noise variances describe the chip at `run`. */
+int husp_calib_variances_usable(const HuspCalibration *cal, const HuspImuSettings *run);
 
 /* Load path into *cal. 0 on success; -1 with a one-line message in err (cal untouched). */
 int husp_calib_load(const char *path, HuspCalibration *cal, char *err, size_t nerr);

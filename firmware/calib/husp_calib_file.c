@@ -24,7 +24,7 @@ uint32_t husp_crc32(const void *data, size_t len)
     return ~crc;
 }
 
-enum { F_FLOATS, F_STRING, F_PARTS };
+enum { F_FLOATS, F_STRING, F_PARTS, F_IMU };
 typedef struct Field {
     const char *key;
     size_t offset;
@@ -49,7 +49,10 @@ static const Field fields[] = {
     FLOATS("mag_residual_rel", mag_residual, 1),
     FLOATS("mag_coverage", mag_coverage, 1),
     FLOATS("temp_c", temp_c, 1),
+    /* FS_SEL AFS_SEL DLPF_CFG SMPLRT_DIV; the comment line before it says what they mean. */
+    {"imu_settings", offsetof(HuspCalibration, imu), 4, F_IMU},
 };
+#define IMU_FIELD (NFIELDS - 1) /* absent from version-1 files */
 #define NFIELDS (sizeof fields / sizeof fields[0])
 
 static int appendf(char *buf, size_t nbuf, size_t *pos, const char *fmt, ...)
@@ -70,14 +73,26 @@ int husp_calib_format(const HuspCalibration *cal, char *buf, size_t nbuf)
     if (appendf(buf, nbuf, &pos,
                 "%s %d\n# HUSP probe calibration, written by huspcal. Do not edit: the crc32 "
                 "line protects it (docs/calibration.md).\n",
-                HUSP_CALIB_MAGIC, HUSP_CALIB_FORMAT_VERSION))
+                HUSP_CALIB_MAGIC, cal->imu_known ? HUSP_CALIB_FORMAT_VERSION : 1))
         return -1;
     for (size_t f = 0; f < NFIELDS; f++) {
         const Field *d = &fields[f];
         const char *base = (const char *)cal + d->offset;
+        if (d->kind == F_IMU) {
+            char what[80];
+            if (!cal->imu_known) continue; /* settings unknown: a version-1 file */
+            if (appendf(buf, nbuf, &pos, "# chip settings (FS_SEL AFS_SEL DLPF_CFG SMPLRT_DIV): %s\n",
+                        husp_imu_settings_describe(&cal->imu, what, sizeof what)))
+                return -1;
+        }
         if (appendf(buf, nbuf, &pos, "%s =", d->key)) return -1;
         if (d->kind == F_STRING) {
             if (appendf(buf, nbuf, &pos, " %s", base)) return -1;
+        } else if (d->kind == F_IMU) {
+            const HuspImuSettings *m = &cal->imu;
+            if (appendf(buf, nbuf, &pos, " %u %u %u %u", (unsigned)m->gyro_fs, (unsigned)m->accel_fs,
+                        (unsigned)m->dlpf_cfg, (unsigned)m->smplrt_div))
+                return -1;
         } else if (d->kind == F_PARTS) {
             uint32_t p = *(const uint32_t *)(const void *)base;
             if (p == 0 && appendf(buf, nbuf, &pos, " none")) return -1;
@@ -134,6 +149,34 @@ static int parse_value(const Field *d, char *val, HuspCalibration *out, char *wh
                 return -1;
             }
         memcpy(base, val, n + 1);
+        return 0;
+    }
+    if (d->kind == F_IMU) {
+        unsigned long v[4];
+        char *p = val;
+        for (int i = 0; i < 4; i++) {
+            char *end;
+            errno = 0;
+            v[i] = strtoul(p, &end, 10);
+            if (end == p || errno == ERANGE || v[i] > 255) {
+                snprintf(why, nwhy, "value %d of 4 is not a register value 0..255", i + 1);
+                return -1;
+            }
+            p = end;
+        }
+        while (*p == ' ' || *p == '\t') p++;
+        if (*p) {
+            snprintf(why, nwhy, "more than 4 values");
+            return -1;
+        }
+        HuspImuSettings m = {(uint8_t)v[0], (uint8_t)v[1], (uint8_t)v[2], (uint8_t)v[3]};
+        const char *bad = husp_imu_settings_check(&m);
+        if (bad) {
+            snprintf(why, nwhy, "%s out of range", bad);
+            return -1;
+        }
+        out->imu = m;
+        out->imu_known = 1;
         return 0;
     }
     if (d->kind == F_PARTS) {
@@ -203,9 +246,9 @@ int husp_calib_parse(const char *text, size_t len, HuspCalibration *cal, char *e
         set_err(err, nerr, "damaged first line (no format version)");
         return -1;
     }
-    if (version != HUSP_CALIB_FORMAT_VERSION) {
-        set_err(err, nerr, "format version %ld is not supported (this firmware reads version %d)",
-                version, HUSP_CALIB_FORMAT_VERSION);
+    if (version < HUSP_CALIB_OLDEST_VERSION || version > HUSP_CALIB_FORMAT_VERSION) {
+        set_err(err, nerr, "format version %ld is not supported (this firmware reads versions %d to %d)",
+                version, HUSP_CALIB_OLDEST_VERSION, HUSP_CALIB_FORMAT_VERSION);
         return -1;
     }
     /* The crc32 line must be the last line. */
@@ -232,6 +275,7 @@ int husp_calib_parse(const char *text, size_t len, HuspCalibration *cal, char *e
 
     HuspCalibration out;
     husp_calib_identity(&out);
+    out.imu_known = 0;
     bool seen[NFIELDS] = {false};
     char line[HUSP_CALIB_FILE_MAX > 1024 ? 1024 : HUSP_CALIB_FILE_MAX];
     size_t pos = 0;
@@ -275,8 +319,12 @@ int husp_calib_parse(const char *text, size_t len, HuspCalibration *cal, char *e
             return -1;
         }
     }
+    if (version < 2 && seen[IMU_FIELD]) {
+        set_err(err, nerr, "key 'imu_settings' in a version %ld file", version);
+        return -1;
+    }
     for (size_t f = 0; f < NFIELDS; f++)
-        if (!seen[f]) {
+        if (!seen[f] && !(f == IMU_FIELD && version < 2)) {
             set_err(err, nerr, "missing key '%s'", fields[f].key);
             return -1;
         }
@@ -293,6 +341,26 @@ int husp_calib_parse(const char *text, size_t len, HuspCalibration *cal, char *e
     out.format_version = (uint32_t)version;
     *cal = out;
     return 0;
+}
+
+const char *husp_calib_settings_mismatch(const HuspCalibration *cal, const HuspImuSettings *run,
+                                         char *buf, size_t nbuf)
+{
+    if (!cal->imu_known || husp_imu_settings_equal(&cal->imu, run))
+        return NULL;
+    char made[80], now[80];
+    husp_imu_settings_describe(&cal->imu, made, sizeof made);
+    husp_imu_settings_describe(run, now, sizeof now);
+    set_err(buf, nbuf,
+            "made with the chip at %s, but it now runs at %s: its noise variances describe "
+            "another sensor (calibrate again at the rate huspd runs at: huspcal --rate)",
+            made, now);
+    return buf;
+}
+
+int husp_calib_variances_usable(const HuspCalibration *cal, const HuspImuSettings *run)
+{
+    return (cal->parts & HUSP_CAL_GYRO) && cal->imu_known && husp_imu_settings_equal(&cal->imu, run);
 }
 
 int husp_calib_load(const char *path, HuspCalibration *cal, char *err, size_t nerr)

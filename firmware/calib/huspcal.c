@@ -53,7 +53,8 @@ static const char usage_text[] =
     "    --probe-id ID       probe identifier written into the file (default: kept from\n"
     "                        the previous file, else 'husp-probe')\n"
     "    --steps LIST        comma-separated subset of rest,poses,rotation (default all)\n"
-    "    --rate HZ           sampling rate, 10..200 (default 50)\n"
+    "    --rate HZ           sampling rate, 10..200 (default 30, huspd's); the chip settings\n"
+    "                        follow from it and are recorded: calibrate at huspd's --rate\n"
     "    --rest-s S          rest length in seconds after 2 s settling (default 10)\n"
     "    --pose-s S          still time per pose (default 3)\n"
     "    --rotate-min-s S    minimum rotation time (default 20)\n"
@@ -157,6 +158,9 @@ static int check_file(const char *path)
     printf("%s: valid, format %u, probe %s, made %s, parts:%s%s%s\n", path,
            (unsigned)c.format_version, c.probe_id, c.date, (c.parts & HUSP_CAL_GYRO) ? " gyro" : "",
            (c.parts & HUSP_CAL_ACC) ? " acc" : "", (c.parts & HUSP_CAL_MAG) ? " mag" : "");
+    char what[80];
+    printf("  chip settings: %s\n", c.imu_known ? husp_imu_settings_describe(&c.imu, what, sizeof what)
+                                               : "not recorded (format 1)");
     if (c.parts & HUSP_CAL_GYRO)
         printf("  gyro bias (%.5f, %.5f, %.5f) rad/s, noise std gyro %.5f rad/s, accel %.4f m/s^2, "
                "mag %.3f uT\n", (double)c.gyro_bias[0], (double)c.gyro_bias[1], (double)c.gyro_bias[2],
@@ -212,7 +216,7 @@ int main(int argc, char **argv)
     const char *bus_path = "/dev/i2c-1", *stream_path = NULL, *out_path = DEFAULT_OUT,
                *probe_id = NULL;
     bool use_emu = false, quiet = false;
-    double rate = 50.0, v;
+    double rate = 30.0, v;
     HuspCalProcedure proc;
     huspcal_default_procedure(&proc);
     HuspMpu9150Config dcfg;
@@ -344,7 +348,9 @@ int main(int argc, char **argv)
             return 3;
         }
     }
-    husp_mpu9150_config_for_rate(&dcfg, (float)rate); /* DLPF <= rate/2, chip rate >= 4x */
+    /* The same rule as huspd's: calibrated at huspd's --rate, the file matches its chip. */
+    husp_imu_settings_for_rate(&dcfg.imu, (float)rate); /* DLPF <= rate/2, chip rate >= 4x */
+    proc.imu = dcfg.imu;
     HuspStatus st = husp_mpu9150_init(&dev, &bus, &dcfg);
     if (st != HUSP_OK && !(st == HUSP_EMAG_NODEV && !(proc.steps & HUSPCAL_STEP_ROTATION))) {
         fprintf(stderr, "huspcal: MPU-9150 init failed: %s\n", husp_status_str(st));

@@ -12,6 +12,8 @@ void huspcal_default_procedure(HuspCalProcedure *p)
 {
     memset(p, 0, sizeof *p);
     p->steps = HUSPCAL_STEP_REST | HUSPCAL_STEP_POSES | HUSPCAL_STEP_ROTATION;
+    husp_imu_settings_default(&p->imu);
+    husp_imu_settings_for_rate(&p->imu, 30.0f); /* huspd's default rate */
     p->settle_s = 2.0;
     p->rest_s = 10.0;
     p->pose_s = 3.0;
@@ -237,6 +239,19 @@ int huspcal_run(const HuspCalProcedure *p, HuspCalSource *src, const HuspCalibra
     if (out.parts & HUSP_CAL_GYRO) memcpy(bias, out.gyro_bias, sizeof bias);
     char why[400];
     const char *failed = NULL;
+    /* Noise variances kept from a calibration made at other chip settings would describe
+     * another sensor: the rest step must measure them again. */
+    if ((out.parts & HUSP_CAL_GYRO) && !(p->steps & HUSPCAL_STEP_REST) &&
+        (!out.imu_known || !husp_imu_settings_equal(&out.imu, &p->imu))) {
+        char made[80], now[80];
+        snprintf(err, nerr,
+                 "the previous calibration's rest step was made with the chip at %s, this run "
+                 "uses %s: include the rest step (--steps rest,...)",
+                 out.imu_known ? husp_imu_settings_describe(&out.imu, made, sizeof made)
+                               : "unrecorded settings",
+                 husp_imu_settings_describe(&p->imu, now, sizeof now));
+        return -1;
+    }
     if (!failed && (p->steps & HUSPCAL_STEP_REST) && step_rest(p, src, &out, why, sizeof why))
         failed = "rest";
     if (out.parts & HUSP_CAL_GYRO) memcpy(bias, out.gyro_bias, sizeof bias);
@@ -249,6 +264,8 @@ int huspcal_run(const HuspCalProcedure *p, HuspCalSource *src, const HuspCalibra
         return -1;
     }
     out.format_version = HUSP_CALIB_FORMAT_VERSION;
+    out.imu = p->imu;
+    out.imu_known = 1;
     *cal = out;
     return 0;
 }

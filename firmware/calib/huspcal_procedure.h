@@ -42,6 +42,8 @@ typedef struct HuspCalProcedure {
      * and a zero variance would make the filter trust that input absolutely. */
     float var_floor_gyr, var_floor_acc, var_floor_mag;
     unsigned max_consecutive_errors; /* sensor faults in a row before giving up (50) */
+    HuspImuSettings imu;    /* the chip settings the samples are taken at: recorded in the
+                               calibration (huspcal sets them, husp_imu_settings_for_rate) */
     FILE *log;              /* guidance and progress (stdout); NULL = silent */
 } HuspCalProcedure;
 

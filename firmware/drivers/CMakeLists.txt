@@ -11,7 +11,7 @@ if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
 endif()
 add_library(husp_drivers STATIC ${HUSP_DRIVER_SOURCES})
 target_include_directories(husp_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(husp_drivers PUBLIC m)
+target_link_libraries(husp_drivers PUBLIC husp_imu m)
 
 foreach(t test_emulator test_driver test_motion_stream test_end_to_end)
   add_executable(${t} tests/${t}.c)

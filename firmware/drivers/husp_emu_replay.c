@@ -100,8 +100,8 @@ int main(int argc, char **argv)
         case 'a': {
             long v = strtol(optarg, &end, 10);
             if (*end || v < 0 || v > 3) goto usage;
-            if (c == 'g') cfg.gyro_fs = (uint8_t)v;
-            else cfg.accel_fs = (uint8_t)v;
+            if (c == 'g') cfg.imu.gyro_fs = (uint8_t)v;
+            else cfg.imu.accel_fs = (uint8_t)v;
             break;
         }
         case 'f':
@@ -125,7 +125,7 @@ int main(int argc, char **argv)
     cfg.sleep_us = husp_emu_sleep_us;
     cfg.sleep_ctx = &emu;
     cfg.stuck_limit = 0;
-    husp_mpu9150_config_for_rate(&cfg, (float)rate);
+    husp_imu_settings_for_rate(&cfg.imu, (float)rate);
     HuspMpu9150 dev;
     HuspStatus st = husp_mpu9150_init(&dev, &bus, &cfg);
     if (st != HUSP_OK) {

@@ -14,18 +14,13 @@
 #define AK_MODE_CHANGE_US 100u /* AK8975: wait >= 100 us after a mode change */
 #define NOT_FRESH_CHECK 3u     /* reads without DATA_RDY before checking for a chip reset */
 
-static const float gyro_lsb_per_dps[4] = {131.0f, 65.5f, 32.8f, 16.4f};
-static const float accel_lsb_per_g[4] = {16384.0f, 8192.0f, 4096.0f, 2048.0f};
 
 void husp_mpu9150_default_config(HuspMpu9150Config *cfg)
 {
     static const float mount_180x[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
     memset(cfg, 0, sizeof *cfg);
     cfg->address = HUSP_MPU_ADDR;
-    cfg->gyro_fs = 2;
-    cfg->accel_fs = 1;
-    cfg->dlpf_cfg = 3;
-    cfg->smplrt_div = 9;
+    husp_imu_settings_default(&cfg->imu);
     cfg->use_mag = true;
     memcpy(cfg->mount, mount_180x, sizeof mount_180x);
     cfg->retries = 2;
@@ -34,27 +29,6 @@ void husp_mpu9150_default_config(HuspMpu9150Config *cfg)
     cfg->wake_delay_us = 50000;
     cfg->mag_max_polls = 5;
     cfg->stuck_limit = 100;
-}
-
-void husp_mpu9150_config_for_rate(HuspMpu9150Config *cfg, float read_hz)
-{
-    static const float bandwidth_hz[7] = {256, 188, 98, 42, 20, 10, 5}; /* DLPF_CFG 0..6 */
-    uint8_t dlpf = 6;
-    for (uint8_t k = 1; k <= 6; k++) /* 0 (256 Hz) would switch the base rate to 8 kHz */
-        if (bandwidth_hz[k] <= 0.5f * read_hz) {
-            dlpf = k;
-            break;
-        }
-    cfg->dlpf_cfg = dlpf;
-    float want = 4.0f * read_hz;
-    int div = want >= 1000.0f ? 0 : (int)(1000.0f / want) - 1;
-    cfg->smplrt_div = (uint8_t)(div < 0 ? 0 : div > 255 ? 255 : div);
-}
-
-float husp_mpu9150_rate_hz(const HuspMpu9150Config *cfg)
-{
-    float base = (cfg->dlpf_cfg == 0 || cfg->dlpf_cfg == 7) ? 8000.0f : 1000.0f;
-    return base / (1.0f + (float)cfg->smplrt_div);
 }
 
 static void wait_us(const HuspMpu9150 *dev, uint32_t us)
@@ -153,10 +127,10 @@ static HuspStatus configure(HuspMpu9150 *dev, uint32_t wake_delay_us)
     const uint8_t seq[][2] = {
         {HUSP_MPU_PWR_MGMT_1, HUSP_MPU_CLKSEL_PLL_GYROX}, /* SLEEP clear, PLL gyro X */
         {HUSP_MPU_PWR_MGMT_2, 0x00},                       /* all axes on */
-        {HUSP_MPU_CONFIG, c->dlpf_cfg},
-        {HUSP_MPU_SMPLRT_DIV, c->smplrt_div},
-        {HUSP_MPU_GYRO_CONFIG, (uint8_t)(c->gyro_fs << 3)},
-        {HUSP_MPU_ACCEL_CONFIG, (uint8_t)(c->accel_fs << 3)},
+        {HUSP_MPU_CONFIG, c->imu.dlpf_cfg},
+        {HUSP_MPU_SMPLRT_DIV, c->imu.smplrt_div},
+        {HUSP_MPU_GYRO_CONFIG, (uint8_t)(c->imu.gyro_fs << 3)},
+        {HUSP_MPU_ACCEL_CONFIG, (uint8_t)(c->imu.accel_fs << 3)},
         {HUSP_MPU_INT_ENABLE, HUSP_MPU_BIT_DATA_RDY_EN},
         {HUSP_MPU_USER_CTRL, 0x00},                        /* I2C_MST_EN clear */
         {HUSP_MPU_INT_PIN_CFG, c->use_mag ? HUSP_MPU_BIT_BYPASS_EN : 0x00},
@@ -169,8 +143,8 @@ static HuspStatus configure(HuspMpu9150 *dev, uint32_t wake_delay_us)
     /* Read back: a chip that does not take writes is as bad as a missing one. */
     uint8_t rb[4];
     if ((st = mpu_read(dev, HUSP_MPU_SMPLRT_DIV, rb, 4)) != HUSP_OK) return st;
-    if (rb[0] != c->smplrt_div || rb[1] != c->dlpf_cfg || rb[2] != (uint8_t)(c->gyro_fs << 3) ||
-        rb[3] != (uint8_t)(c->accel_fs << 3))
+    if (rb[0] != c->imu.smplrt_div || rb[1] != c->imu.dlpf_cfg || rb[2] != (uint8_t)(c->imu.gyro_fs << 3) ||
+        rb[3] != (uint8_t)(c->imu.accel_fs << 3))
         return HUSP_EIO;
     dev->stuck_count = dev->mag_stuck_count = 0;
     if (c->use_mag) {
@@ -204,11 +178,10 @@ HuspStatus husp_mpu9150_init(HuspMpu9150 *dev, const HuspI2cBus *bus, const Husp
     else
         husp_mpu9150_default_config(&dev->cfg);
     const HuspMpu9150Config *c = &dev->cfg;
-    if (c->gyro_fs > 3 || c->accel_fs > 3 || c->dlpf_cfg > 6 ||
-        (c->address != 0x68 && c->address != 0x69))
+    if (husp_imu_settings_check(&c->imu) || (c->address != 0x68 && c->address != 0x69))
         return HUSP_EINVAL;
-    dev->acc_scale = HUSP_STANDARD_GRAVITY / accel_lsb_per_g[c->accel_fs];
-    dev->gyr_scale = DEG_TO_RAD / gyro_lsb_per_dps[c->gyro_fs];
+    dev->acc_scale = HUSP_STANDARD_GRAVITY / husp_imu_accel_lsb_per_g(&c->imu);
+    dev->gyr_scale = DEG_TO_RAD / husp_imu_gyro_lsb_per_dps(&c->imu);
 
     uint8_t who = 0;
     HuspStatus st = mpu_read(dev, HUSP_MPU_WHO_AM_I, &who, 1);

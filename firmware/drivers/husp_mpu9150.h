@@ -3,6 +3,7 @@
  *
  * Use:
  *     HuspMpu9150Config cfg; husp_mpu9150_default_config(&cfg);
+ *     husp_imu_settings_for_rate(&cfg.imu, read_hz);   // the settings huspd and huspcal use
  *     cfg.sleep_us = my_sleep; cfg.sleep_ctx = ...;   // NULL: the driver uses nanosleep
  *     HuspMpu9150 dev;
  *     HuspStatus st = husp_mpu9150_init(&dev, &bus, &cfg);
@@ -24,13 +25,12 @@
 
 #include "drivers/husp_i2c.h"
 #include "drivers/husp_status.h"
+#include "imu/husp_imu_settings.h"
 
 typedef struct HuspMpu9150Config {
     uint8_t address;      /* 0x68 (AD0 low, default) or 0x69 */
-    uint8_t gyro_fs;      /* FS_SEL 0..3: +-250/500/1000/2000 deg/s (default 2: 1000) */
-    uint8_t accel_fs;     /* AFS_SEL 0..3: +-2/4/8/16 g (default 1: 4 g) */
-    uint8_t dlpf_cfg;     /* DLPF_CFG 0..6: 256/188/98/42/20/10/5 Hz (default 3: 42 Hz) */
-    uint8_t smplrt_div;   /* rate = 1 kHz/(1+div) with the DLPF on (default 9: 100 Hz) */
+    HuspImuSettings imu;  /* ranges, DLPF, rate (imu/husp_imu_settings.h; default
+                             husp_imu_settings_default: +-1000 deg/s, +-4 g, 42 Hz, 100 Hz) */
     bool use_mag;         /* talk to the AK8975 (default true) */
     float mount[9];       /* chip -> probe mounting matrix, row-major, b = M c
                              (default 180 deg about x: x_b = x_c, y_b = -y_c, z_b = -z_c) */
@@ -99,13 +99,5 @@ HuspStatus husp_mpu9150_reconfigure(HuspMpu9150 *dev);
  * means the chip was found reset (SLEEP set, no NACK): the next read reconfigures it. */
 HuspStatus husp_mpu9150_read(HuspMpu9150 *dev, HuspMpu9150Sample *sample);
 
-/* Choose the low-pass and the chip rate for a host that reads every 1/read_hz seconds:
- * the widest DLPF bandwidth not above read_hz / 2 (so reads do not alias; 30 Hz -> 10 Hz
- * DLPF_CFG 5, 100 Hz -> 42 Hz DLPF_CFG 3) and a chip rate of at least 4 x read_hz (at most
- * 1 kHz), so the sample a read gets is fresh. Other fields are left as they are. */
-void husp_mpu9150_config_for_rate(HuspMpu9150Config *cfg, float read_hz);
-
-/* Sample rate the chip is configured for, Hz. */
-float husp_mpu9150_rate_hz(const HuspMpu9150Config *cfg);
 
 #endif

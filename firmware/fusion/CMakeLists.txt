@@ -8,15 +8,16 @@ set(HUSP_FUSION_SOURCES
   husp_fusion.c
   husp_fusion_batch.c
   husp_improved.c
+  husp_fusion_imu.c
 )
 option(HUSP_BUILD_SHARED "build libhusp_fusion.so for the Python binding" ON)
 
 add_library(husp_fusion STATIC ${HUSP_FUSION_SOURCES})
 target_include_directories(husp_fusion PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(husp_fusion PUBLIC m) # libm only
+target_link_libraries(husp_fusion PUBLIC husp_imu m) # libm only
 
 if(NOT CMAKE_CROSSCOMPILING AND HUSP_BUILD_SHARED)
-  add_library(husp_fusion_shared SHARED ${HUSP_FUSION_SOURCES})
+  add_library(husp_fusion_shared SHARED ${HUSP_FUSION_SOURCES} ../imu/husp_imu_settings.c)
   set_target_properties(husp_fusion_shared PROPERTIES OUTPUT_NAME husp_fusion)
   target_include_directories(husp_fusion_shared PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
   target_link_libraries(husp_fusion_shared PRIVATE m)

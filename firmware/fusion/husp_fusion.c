@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "fusion/husp_euler.h"
+#include "fusion/husp_fusion_imu.h"
 #include "fusion/husp_improved_step.h"
 #include "fusion/husp_mat.h"
 
@@ -32,17 +33,18 @@ void husp_fusion_variant_params(HuspFusionParams *p, int32_t variant)
     if (!p)
         return;
     memset(p, 0, sizeof *p);
-    /* MPU-9150 datasheet noise densities, gyro 0.005 deg/s/sqrt(Hz) and accelerometer
-     * 400 ug/sqrt(Hz), over the 31 Hz noise bandwidth of the 20 Hz DLPF used at 30 Hz;
-     * the AK8975 datasheet gives no noise figure: 2 LSB (0.6 uT) assumed. */
-    const float gyro_sd = 0.028f * DEG, acc_sd = 0.022f, mag_sd = 0.6f;
-    for (int i = 0; i < 3; i++) {
-        p->gyro_var[i] = gyro_sd * gyro_sd;
-        p->acc_var[i] = acc_sd * acc_sd;
+    /* The AK8975 datasheet gives no noise figure: 2 LSB (0.6 uT) assumed. */
+    const float mag_sd = 0.6f;
+    for (int i = 0; i < 3; i++)
         p->mag_var[i] = mag_sd * mag_sd;
-    }
     p->bias_var_rate = 1e-9f; /* bias walks ~0.1 deg/s in an hour */
     p->gravity = 9.80665f;
+    /* Ranges and gyro/accelerometer noise: those of the paper's chip settings (+-250 deg/s,
+     * +-2 g, 20 Hz DLPF: 0.028 deg/s, 0.022 m/s^2). huspd replaces them with its own
+     * settings' (husp_fusion_params_for_imu). */
+    HuspImuSettings paper;
+    husp_imu_settings_paper(&paper);
+    husp_fusion_params_for_imu(p, &paper);
     /* Salamanca (40.96 N, 5.66 W), WMM2025 at 2026.0: H 25.483 uT, Z 37.297 uT, D -0.02 deg. */
     p->ref_field[0] = 25.483f;
     p->ref_field[1] = -0.0089f;
@@ -52,8 +54,6 @@ void husp_fusion_variant_params(HuspFusionParams *p, int32_t variant)
     p->init_yaw_var = (10.0f * DEG) * (10.0f * DEG);
     p->init_bias = 0.0f;
     p->init_bias_var = (2.0f * DEG) * (2.0f * DEG);
-    p->gyro_range = 0.99f * 250.0f * DEG;
-    p->acc_range = 0.99f * 2.0f * 9.80665f;
     p->mag_range = 0.99f * 1229.0f;
     p->dt_max = 1.0f;
     /* cos(82 deg): nearer the pole eq. 20 amplifies the tilt error into yaw (docs/fusion.md),

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "fusion/husp_fusion_imu.h"
 #include "huspd/huspd_log.h"
 #include "wire/husp_wire.h"
 
@@ -118,9 +119,11 @@ static void apply_faults(Huspd *d, double t_s);
  * the measured noise at rest (the paper's method); the filter starts again. */
 static void init_filter(Huspd *d)
 {
-    husp_fusion_default_params(&d->fparams);
-    d->fparams.variant = d->opt.variant;
-    if (d->calibrated && (d->cal.parts & HUSP_CAL_GYRO)) {
+    husp_fusion_variant_params(&d->fparams, d->opt.variant);
+    /* Saturation limits and datasheet noise of the settings the chip runs at ... */
+    husp_fusion_params_for_imu(&d->fparams, &d->dev_cfg.imu);
+    /* ... replaced by the noise measured at rest, when measured at these settings. */
+    if (d->calibrated && husp_calib_variances_usable(&d->cal, &d->dev_cfg.imu)) {
         for (int i = 0; i < 3; i++) {
             if (d->cal.gyro_var[i] > 0.0f)
                 d->fparams.gyro_var[i] = d->cal.gyro_var[i];
@@ -134,13 +137,31 @@ static void init_filter(Huspd *d)
     d->have_last_sample = false;
 }
 
+/* A calibration made at other chip settings is refused (message in err). */
+static bool settings_refused(const char *path, const HuspCalibration *cal,
+                             const HuspImuSettings *run, char *err, size_t nerr)
+{
+    char why[256];
+    if (!husp_calib_settings_mismatch(cal, run, why, sizeof why))
+        return false;
+    if (snprintf(err, nerr, "%s refused: %s", path, why) >= (int)nerr)
+        err[nerr - 1] = '\0'; /* a long path: the message is cut, not lost */
+    return true;
+}
+
 void huspd_load_calibration(Huspd *d)
 {
     const char *path = d->opt.calib_path;
     const bool exists = path && access(path, F_OK) == 0;
-    char err[256];
+    char err[512];
     HuspCalibration cal;
-    if (exists && husp_calib_load(path, &cal, err, sizeof err) == 0) {
+    if (exists && husp_calib_load(path, &cal, err, sizeof err) == 0 &&
+        !settings_refused(path, &cal, &d->dev_cfg.imu, err, sizeof err)) {
+        if (!cal.imu_known)
+            HLOG_W("calibration: %s records no chip settings (format version 1): its biases, "
+                   "offsets and iron are used, its noise variances are not (calibrate again "
+                   "to measure them at this chip's settings)",
+                   path);
         d->cal = cal;
         d->calibrated = true;
         d->calib_rejected = false;
@@ -185,13 +206,6 @@ static bool is_live_stream(const char *path)
 
 static int open_sensor(Huspd *d)
 {
-    husp_mpu9150_default_config(&d->dev_cfg);
-    d->dev_cfg.address = d->opt.address;
-    /* The chip samples at least as fast as the loop reads (1 kHz / (1 + div), DLPF on),
-     * so every tick finds a fresh sample: 100 Hz up to a 100 Hz loop, else the loop rate. */
-    double chip_hz = d->opt.rate_hz > 100.0 ? d->opt.rate_hz : 100.0;
-    int div = (int)(1000.0 / chip_hz + 0.5) - 1;
-    d->dev_cfg.smplrt_div = (uint8_t)(div < 0 ? 0 : div > 255 ? 255 : div);
     if (d->opt.emulator) {
         HuspEmuConfig ecfg;
         husp_emu_default_config(&ecfg);
@@ -283,6 +297,14 @@ int huspd_open(Huspd *d, const HuspdOptions *opt, const HuspdClock *clock)
     d->link.slave_fd = -1;
     d->mode = opt->mode;
     husp_wire_decoder_init(&d->rx);
+    /* The chip settings, chosen once: the driver applies them, the filter's limits and noise
+     * follow from them, the calibration is checked against them (imu/husp_imu_settings.h). */
+    husp_mpu9150_default_config(&d->dev_cfg);
+    d->dev_cfg.address = d->opt.address;
+    husp_imu_settings_for_rate(&d->dev_cfg.imu, (float)d->opt.rate_hz);
+    char what[80];
+    HLOG_I("sensor settings: %s (for %.4g Hz reads)",
+           husp_imu_settings_describe(&d->dev_cfg.imu, what, sizeof what), d->opt.rate_hz);
 
     huspd_load_calibration(d);
     if (d->calib_rejected && opt->calib_strict) {
@@ -453,7 +475,7 @@ static void init_sensor(Huspd *d, int64_t now_ns)
                    husp_status_str(st));
         else
             HLOG_I("sensor: MPU-9150 and AK8975 ready (chip rate %.1f Hz)",
-                   (double)husp_mpu9150_rate_hz(&d->dev_cfg));
+                   (double)husp_imu_rate_hz(&d->dev_cfg.imu));
     } else {
         d->next_init_ns = now_ns + INIT_RETRY_NS;
         note_fault(d, st);

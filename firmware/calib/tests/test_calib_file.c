@@ -36,6 +36,10 @@ static void sample_cal(HuspCalibration *c)
     c->mag_residual = 0.0123f;
     c->mag_coverage = 0.875f;
     c->temp_c = 31.25f;
+    husp_imu_settings_default(&c->imu);
+    husp_imu_settings_for_rate(&c->imu, 30.0f);
+    c->imu_known = 1;
+    c->format_version = 2;
 }
 
 static void write_file(const char *p, const char *data, size_t n)
@@ -67,7 +71,8 @@ static void test_round_trip(void)
     HUSP_CHECK(access(tmp, F_OK) != 0); /* renamed away */
     husp_calib_identity(&b);
     HUSP_CHECK(husp_calib_load(path, &b, err, sizeof err) == 0);
-    HUSP_CHECK(b.parts == a.parts && b.format_version == 1);
+    HUSP_CHECK(b.parts == a.parts && b.format_version == 2);
+    HUSP_CHECK(b.imu_known && husp_imu_settings_equal(&b.imu, &a.imu));
     HUSP_CHECK(strcmp(b.probe_id, a.probe_id) == 0 && strcmp(b.date, a.date) == 0);
     /* %.9g round-trips a float exactly */
     HUSP_CHECK(memcmp(b.gyro_bias, a.gyro_bias, sizeof a.gyro_bias) == 0);
@@ -76,13 +81,58 @@ static void test_round_trip(void)
     HUSP_CHECK(b.mag_field_ut == a.mag_field_ut && b.temp_c == a.temp_c);
     char text[HUSP_CALIB_FILE_MAX];
     size_t n = read_file(path, text, sizeof text);
-    HUSP_CHECK(n > 0 && strncmp(text, "HUSP-CALIBRATION 1\n", 19) == 0);
+    HUSP_CHECK(n > 0 && strncmp(text, "HUSP-CALIBRATION 2\n", 19) == 0);
+    HUSP_CHECK(strstr(text, "imu_settings = 2 1 5 7\n") != NULL);
+    HUSP_CHECK(strstr(text, "+-1000 deg/s, +-4 g, DLPF 10 Hz, 125 Hz") != NULL);
     HUSP_CHECK(husp_crc32("123456789", 9) == 0xCBF43926u); /* the standard check value */
     /* Saving again over an existing file works (re-runnable). */
     a.gyro_bias[0] = 0.5f;
     HUSP_CHECK(husp_calib_save(path, &a, err, sizeof err) == 0);
     HUSP_CHECK(husp_calib_load(path, &b, err, sizeof err) == 0);
     HUSP_CHECK(b.gyro_bias[0] == 0.5f);
+}
+
+/* A version-1 file (before the chip settings were recorded) still loads, settings unknown;
+ * a version-2 file must record them; a calibration is checked against the run's settings. */
+static void test_version_1_and_settings(void)
+{
+    HuspCalibration a, b;
+    sample_cal(&a);
+    a.imu_known = 0; /* what a version-1 file holds */
+    char text[HUSP_CALIB_FILE_MAX], err[400] = "";
+    int n = husp_calib_format(&a, text, sizeof text);
+    HUSP_CHECK(n > 0 && strncmp(text, "HUSP-CALIBRATION 1\n", 19) == 0);
+    HUSP_CHECK(strstr(text, "imu_settings") == NULL);
+    HUSP_CHECK(husp_calib_parse(text, (size_t)n, &b, err, sizeof err) == 0);
+    HUSP_CHECK(b.format_version == 1 && !b.imu_known);
+    HuspImuSettings run;
+    husp_imu_settings_default(&run);
+    husp_imu_settings_for_rate(&run, 30.0f);
+    HUSP_CHECK(husp_calib_settings_mismatch(&b, &run, err, sizeof err) == NULL);
+    HUSP_CHECK(!husp_calib_variances_usable(&b, &run)); /* measured at unknown settings */
+    sample_cal(&a);
+    HUSP_CHECK(husp_calib_settings_mismatch(&a, &run, err, sizeof err) == NULL);
+    HUSP_CHECK(husp_calib_variances_usable(&a, &run));
+    husp_imu_settings_for_rate(&run, 100.0f); /* DLPF 42 Hz, 500 Hz */
+    HUSP_CHECK(husp_calib_settings_mismatch(&a, &run, err, sizeof err) != NULL);
+    HUSP_CHECK(strstr(err, "DLPF 10 Hz") && strstr(err, "DLPF 42 Hz") && strstr(err, "huspcal --rate"));
+    HUSP_CHECK(!husp_calib_variances_usable(&a, &run));
+    /* Version 2 without imu_settings, or with settings out of range: refused. */
+    n = husp_calib_format(&a, text, sizeof text);
+    char *line = strstr(text, "imu_settings = ");
+    char *eol = strchr(line, '\n');
+    memmove(line, eol + 1, strlen(eol + 1) + 1);
+    char *crc = strstr(text, "crc32 = 0x");
+    snprintf(crc, 32, "crc32 = 0x%08x\n", (unsigned)husp_crc32(text, (size_t)(crc - text)));
+    HUSP_CHECK(husp_calib_parse(text, strlen(text), &b, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "missing key 'imu_settings'") != NULL);
+    n = husp_calib_format(&a, text, sizeof text);
+    line = strstr(text, "imu_settings = 2 1 5 7");
+    line[15] = '7'; /* FS_SEL 7 */
+    crc = strstr(text, "crc32 = 0x");
+    snprintf(crc, 32, "crc32 = 0x%08x\n", (unsigned)husp_crc32(text, (size_t)(crc - text)));
+    HUSP_CHECK(husp_calib_parse(text, strlen(text), &b, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "gyro_fs out of range") != NULL);
 }
 
 /* Load must fail, mention `what`, and leave the previous calibration untouched. */
@@ -124,11 +174,11 @@ static void test_refusals(void)
     expect_refused("", 0, "not a HUSP calibration file");
     /* a newer format version, correctly checksummed */
     memcpy(bad, good, (size_t)n);
-    bad[17] = '2';
+    bad[17] = '3';
     char *crc = strstr(bad, "crc32 = 0x");
     size_t body = (size_t)(crc - bad);
     snprintf(crc, 32, "crc32 = 0x%08x\n", (unsigned)husp_crc32(bad, body));
-    expect_refused(bad, strlen(bad), "version 2");
+    expect_refused(bad, strlen(bad), "version 3");
     /* an unknown key with a valid checksum (hand-made file) */
     const char *body2 = "HUSP-CALIBRATION 1\nprobe_id = x\nwhat = 1\n";
     char made[256];
@@ -263,6 +313,7 @@ static void test_random_damage(void)
 
 int main(void)
 {
+    HUSP_RUN(test_version_1_and_settings);
     snprintf(dir, sizeof dir, "/tmp/husp_calib_XXXXXX");
     HUSP_CHECK(mkdtemp(dir) != NULL);
     snprintf(path, sizeof path, "%s/probe.cal", dir);

@@ -61,7 +61,7 @@ static void test_init_sequence(void)
     HUSP_CHECK(dev.asa[0] == 0xAC && dev.asa[1] == 0xB2 && dev.asa[2] == 0xA0);
     HUSP_CHECK(emu.ak_reg[HUSP_AK_CNTL] == 0); /* fuse ROM left, back to power-down */
     HUSP_CHECK(emu.now_s >= 0.15);           /* reset + wake waits went through sleep_us */
-    HUSP_CHECK_NEAR(husp_mpu9150_rate_hz(&cfg), 100.0f, 1e-4f);
+    HUSP_CHECK_NEAR(husp_imu_rate_hz(&cfg.imu), 100.0f, 1e-4f);
     HUSP_CHECK(strlen(husp_status_str(HUSP_EMAG_DERR)) > 0);
     HUSP_CHECK(strcmp(husp_status_str((HuspStatus)999), "unknown status") == 0);
     HUSP_CHECK(husp_status_is_mag(HUSP_EMAG_DERR) && !husp_status_is_mag(HUSP_ERESET) &&
@@ -80,7 +80,7 @@ static void test_init_faults(void)
     set_motion(1);
     HUSP_CHECK(step(&s) == HUSP_OK);
     HUSP_CHECK(s.imu_valid && !s.mag_valid);
-    cfg.gyro_fs = 4;
+    cfg.imu.gyro_fs = 4;
     HUSP_CHECK(husp_mpu9150_init(&dev, &bus, &cfg) == HUSP_EINVAL);
     /* A driver that does not wait after H_RESET loses its configuration: the read-back
      * check catches it. */
@@ -290,20 +290,23 @@ static void test_bounded_on_dead_bus(void)
     HUSP_CHECK(slept_us == cfg.retries * cfg.retry_delay_us);
 }
 
-static void test_config_for_rate(void)
+/* The driver writes the settings it is given (husp_imu_settings_for_rate, as huspd and
+ * huspcal choose them) and scales by their ranges. */
+static void test_driver_applies_the_settings(void)
 {
-    HuspMpu9150Config c;
-    husp_mpu9150_default_config(&c);
-    husp_mpu9150_config_for_rate(&c, 30.0f);
-    HUSP_CHECK(c.dlpf_cfg == 5); /* 10 Hz <= 15 Hz */
-    HUSP_CHECK(husp_mpu9150_rate_hz(&c) >= 120.0f);
-    husp_mpu9150_config_for_rate(&c, 100.0f);
-    HUSP_CHECK(c.dlpf_cfg == 3); /* 42 Hz <= 50 Hz */
-    HUSP_CHECK(husp_mpu9150_rate_hz(&c) >= 400.0f);
-    husp_mpu9150_config_for_rate(&c, 400.0f);
-    HUSP_CHECK(c.dlpf_cfg == 1 && c.smplrt_div == 0);
-    husp_mpu9150_config_for_rate(&c, 5.0f);
-    HUSP_CHECK(c.dlpf_cfg == 6);
+    husp_emu_init(&emu, NULL);
+    bus = husp_emu_bus(&emu);
+    husp_mpu9150_default_config(&cfg);
+    cfg.sleep_us = husp_emu_sleep_us;
+    cfg.sleep_ctx = &emu;
+    husp_imu_settings_for_rate(&cfg.imu, 30.0f);
+    cfg.imu.gyro_fs = 3;
+    HUSP_CHECK(husp_mpu9150_init(&dev, &bus, &cfg) == HUSP_OK);
+    HUSP_CHECK(emu.reg[HUSP_MPU_CONFIG] == 5); /* 10 Hz <= 15 Hz */
+    HUSP_CHECK(emu.reg[HUSP_MPU_SMPLRT_DIV] == cfg.imu.smplrt_div);
+    HUSP_CHECK(emu.reg[HUSP_MPU_GYRO_CONFIG] == 0x18);
+    HUSP_CHECK(emu.reg[HUSP_MPU_ACCEL_CONFIG] == 0x08);
+    HUSP_CHECK_NEAR(dev.gyr_scale, 0.017453292519943295 / 16.4, 1e-9);
 }
 
 /* A bus that answers with seeded random bytes and random errors (a chip gone mad, a
@@ -370,7 +373,7 @@ static void test_random_chip(void)
 int main(void)
 {
     HUSP_RUN(test_random_chip);
-    HUSP_RUN(test_config_for_rate);
+    HUSP_RUN(test_driver_applies_the_settings);
     HUSP_RUN(test_init_sequence);
     HUSP_RUN(test_init_faults);
     HUSP_RUN(test_si_conversion);

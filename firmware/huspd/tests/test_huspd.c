@@ -54,22 +54,24 @@ static void fake_sleep(void *ctx, int64_t t, const volatile sig_atomic_t *stop)
 static const float ref_field[3] = {25.483f, 0.0f, 37.297f}; /* the fusion default, NED */
 #define YAW_RATE_DEG 20.0f
 
-static void write_stream(double seconds)
+static void write_stream_at(double seconds, float yaw_rate_deg)
 {
     FILE *f = fopen(STREAM, "w");
     fprintf(f, "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg\n");
     for (int k = 0; k <= (int)(seconds * 200); k++) {
         float t = (float)k / 200.0f;
-        float yaw_deg = YAW_RATE_DEG * t;
+        float yaw_deg = yaw_rate_deg * t;
         float psi = yaw_deg * PI_F / 180.0f;
         /* Level: b = R_z(psi) n; mag_b = [c*HN + s*HE, -s*HN + c*HE, HD]. */
         float mx = cosf(psi) * ref_field[0], my = -sinf(psi) * ref_field[0];
         fprintf(f, "%.4f,0,0,%.7f,0,0,-9.80665,%.5f,%.5f,%.5f,0,0,%.4f\n", (double)t,
-                (double)(YAW_RATE_DEG * PI_F / 180.0f), (double)mx, (double)my,
+                (double)(yaw_rate_deg * PI_F / 180.0f), (double)mx, (double)my,
                 (double)ref_field[2], (double)yaw_deg);
     }
     fclose(f);
 }
+
+static void write_stream(double seconds) { write_stream_at(seconds, YAW_RATE_DEG); }
 
 typedef struct {
     HuspWireMessage msgs[2048];
@@ -451,6 +453,132 @@ static void test_options(void)
     fclose(null);
 }
 
+
+/* stderr of fn() (huspd's log), into buf. */
+static void capture_stderr(void (*fn)(void), char *buf, size_t n)
+{
+    fflush(stderr);
+    int saved = dup(2);
+    FILE *f = fopen("test_huspd_stderr.txt", "w+");
+    dup2(fileno(f), 2);
+    fn();
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    rewind(f);
+    size_t got = fread(buf, 1, n - 1, f);
+    buf[got] = '\0';
+    fclose(f);
+    unlink("test_huspd_stderr.txt");
+}
+
+static HuspdOptions settings_opt;
+static int settings_rc;
+static void run_settings_case(void)
+{
+    FakeClock clk = {.now = 0, .late_at = -1};
+    settings_rc = run(&settings_opt, &clk);
+}
+
+static void save_gyro_calibration(const char *path, const HuspImuSettings *imu)
+{
+    HuspCalibration cal;
+    husp_calib_identity(&cal);
+    cal.parts = HUSP_CAL_GYRO;
+    for (int i = 0; i < 3; i++) {
+        cal.gyro_var[i] = 3e-7f * (float)(i + 1);
+        cal.acc_var[i] = 2e-4f * (float)(i + 1);
+        cal.mag_var[i] = 0.25f;
+    }
+    if (imu) {
+        cal.imu = *imu;
+        cal.imu_known = 1;
+    }
+    snprintf(cal.probe_id, sizeof cal.probe_id, "husp-0008");
+    char err[256];
+    HUSP_CHECK(husp_calib_save(path, &cal, err, sizeof err) == 0);
+}
+
+/* One truth for the chip settings: huspd gives the filter the measured variances of a
+ * calibration made at its own settings, refuses one made at others with a message naming
+ * both, and takes a version-1 file's corrections but not its variances. */
+static void test_calibration_settings_are_checked(void)
+{
+    base_options(&settings_opt);
+    settings_opt.duration_s = 0.2;
+    settings_opt.calib_path = "test_calib_settings.txt";
+    HuspImuSettings same, other;
+    husp_imu_settings_default(&same);
+    husp_imu_settings_for_rate(&same, 30.0f); /* what huspd --rate 30 runs the chip at */
+    other = same;
+    husp_imu_settings_for_rate(&other, 100.0f);
+
+    save_gyro_calibration(settings_opt.calib_path, &same);
+    char log[4096];
+    capture_stderr(run_settings_case, log, sizeof log);
+    HUSP_CHECK(settings_rc == HUSPD_EXIT_OK && dut.calibrated && !dut.calib_rejected);
+    HUSP_CHECK(husp_imu_settings_equal(&dut.dev_cfg.imu, &same));
+    for (int i = 0; i < 3; i++) {
+        HUSP_CHECK(dut.fusion.params.gyro_var[i] == 3e-7f * (float)(i + 1));
+        HUSP_CHECK(dut.fusion.params.acc_var[i] == 2e-4f * (float)(i + 1));
+        HUSP_CHECK(dut.fusion.params.mag_var[i] == 0.25f);
+    }
+
+    save_gyro_calibration(settings_opt.calib_path, &other);
+    capture_stderr(run_settings_case, log, sizeof log);
+    HUSP_CHECK(settings_rc == HUSPD_EXIT_OK && !dut.calibrated && dut.calib_rejected);
+    HUSP_CHECK(frames.msgs[frames.n - 1].u.status.status & HUSP_ST_CALIB_REJECTED);
+    const char *want = "made with the chip at +-1000 deg/s, +-4 g, DLPF 42 Hz, 500 Hz, but it "
+                       "now runs at +-1000 deg/s, +-4 g, DLPF 10 Hz, 125 Hz";
+    if (!strstr(log, want))
+        fprintf(stderr, "log lacks the mismatch message:\n%s\n", log);
+    HUSP_CHECK(strstr(log, want) != NULL && strstr(log, "huspcal --rate") != NULL);
+    HUSP_CHECK(dut.fusion.params.gyro_var[0] == husp_imu_gyro_noise_var(&same));
+    settings_opt.calib_strict = true;
+    capture_stderr(run_settings_case, log, sizeof log);
+    HUSP_CHECK(settings_rc == HUSPD_EXIT_START);
+    settings_opt.calib_strict = false;
+
+    save_gyro_calibration(settings_opt.calib_path, NULL); /* a version-1 file */
+    capture_stderr(run_settings_case, log, sizeof log);
+    HUSP_CHECK(settings_rc == HUSPD_EXIT_OK && dut.calibrated && !dut.calib_rejected);
+    HUSP_CHECK(dut.fusion.params.gyro_var[0] == husp_imu_gyro_noise_var(&same));
+    HUSP_CHECK(dut.fusion.params.acc_var[0] == husp_imu_accel_noise_var(&same));
+    unlink(settings_opt.calib_path);
+}
+
+/* A 300 deg/s twist, within the chip's +-1000 deg/s, is fused: no GYRO_INVALID and the yaw
+ * follows (the filter used to treat anything above 247.5 deg/s as saturated). */
+static void test_fast_twist_is_fused(void)
+{
+    write_stream_at(2.5, 300.0f);
+    HuspdOptions o;
+    base_options(&o);
+    o.duration_s = 2.0;
+    FakeClock clk = {.now = 0, .late_at = -1};
+    HUSP_CHECK(run(&o, &clk) == HUSPD_EXIT_OK);
+    HUSP_CHECK_NEAR(dut.fusion.params.gyro_range, 0.99 * 1000.0 * 3.14159265358979 / 180.0, 1e-4);
+    int att = 0, invalid = 0;
+    float worst = 0.0f;
+    for (int i = 0; i < frames.n; i++) {
+        const HuspWireMessage *m = &frames.msgs[i];
+        if (m->type != HUSP_MSG_ATTITUDE)
+            continue;
+        const HuspWireAttitude *a = &m->u.attitude;
+        att++;
+        if (a->fusion_flags & HUSP_FLAG_GYRO_INVALID)
+            invalid++;
+        const float truth = 300.0f * (float)a->t_us * 1e-6f;
+        if (a->t_us > 500000)
+            worst = fmaxf(worst, fabsf(wrap_deg(a->yaw * 180.0f / PI_F - truth)));
+    }
+    printf("300 deg/s twist: %d attitude frames, %d GYRO_INVALID, worst yaw error %.2f deg\n", att,
+           invalid, (double)worst);
+    HUSP_CHECK(att > 40 && invalid == 0);
+    HUSP_CHECK(worst < 10.0f);
+    write_stream(3.5);
+}
+
 int main(void)
 {
     huspd_log_setup(HUSPD_LOG_ERROR, false);
@@ -461,6 +589,8 @@ int main(void)
     HUSP_RUN(test_sensor_fault_is_reported_and_recovered);
     HUSP_RUN(test_missing_chip_at_start_is_probed_again);
     HUSP_RUN(test_calibration_cases);
+    HUSP_RUN(test_calibration_settings_are_checked);
+    HUSP_RUN(test_fast_twist_is_fused);
     HUSP_RUN(test_sighup_with_a_bad_file_keeps_the_calibration);
     HUSP_RUN(test_raw_mode_and_stream_end);
     unlink(STREAM);
