@@ -5,14 +5,15 @@ each step switched off from the default set and each optional step switched on.
 """
 
 import argparse
+import dataclasses
 import sys
 
 import numpy as np
 from tqdm import tqdm
 
+from husp import fusion
 from husp.accuracy import frames, peers, trial_group
 from husp.accuracy.bench_support import add_trial_args, emit_table, load_streams
-from husp.accuracy.improved import FEATURES, default_params, run_improved
 from husp.accuracy.metrics import error_angles, rmse
 from husp.rotations import quat_from_euler_zyx
 
@@ -21,10 +22,12 @@ def score(streams, **overrides) -> dict[str, tuple[float, float, float]]:
     """(heading, inclination, total) RMSE averaged per group."""
     per = {}
     for s in streams:
-        euler = run_improved(
+        p = peers.husp_params("improved", s.rate)
+        p = dataclasses.replace(p, improved=p.improved | overrides)
+        euler = fusion.run_recording(
             frames.imu_to_probe(s.gyr), frames.imu_to_probe(s.acc), frames.imu_to_probe(s.mag),
-            s.dt, peers.husp_params("improved", s.rate), **overrides,
-        )  # fmt: skip
+            s.dt, p,
+        ).euler  # fmt: skip
         q = frames.probe_quat_to_broad(quat_from_euler_zyx(euler))
         r = rmse(error_angles(q, s.ref), s.movement)
         per.setdefault(trial_group(s.trial), []).append(
@@ -40,7 +43,8 @@ def main(argv=None) -> int:
     add_trial_args(ap)
     args = ap.parse_args(argv)
     streams = load_streams(ap, args)
-    default = default_params()["features"]
+    default = fusion.c_defaults("improved")["improved"]["features"]
+    FEATURES = fusion.IMPROVED_FEATURES
     rows = [("paper steps only (features = 0)", 0), ("default", default)]
     for name, bit in FEATURES.items():
         if name == "exact":

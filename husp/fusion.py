@@ -9,6 +9,8 @@ There is one implementation of the filter, in C; this module only moves data in 
     roll, pitch, yaw = ekf.euler           # rad
     res = run_recording(gyr, acc, mag, dt)  # (N, 3) arrays in, the loop runs in C
     res.euler, res.quat, res.flags, res.bias
+    FusionParams(variant="improved", improved={"features": 0, "rest_time": 3.0})
+                                           # the improved variant's own parameters
 
 The shared library is build/firmware/libhusp_fusion.so (`make firmware`), or the file
 named by $HUSP_FUSION_LIB.
@@ -50,10 +52,39 @@ class Flag(enum.IntFlag):
     BAD_ARG = 1 << 9
     YAW_REINIT = 1 << 10
     NUMERIC = 1 << 11
+    IMP_REST = 1 << 16  # improved variant: at rest, gyro bias learnt this step
+    IMP_MAG_DISTURBED = 1 << 17  # improved variant: field norm/dip off, no heading correction
 
 
 VARIANTS = {"paper": 0, "improved": 1}
 _VARIANT_NAMES = {i: k for k, i in VARIANTS.items()}
+
+#: The improved variant's steps (HUSP_IMP_* in husp_improved_params.h), the bits of
+#: FusionParams.improved["features"], in the order of the ablation.
+IMPROVED_FEATURES = {
+    "bias3": 1 << 0,
+    "exact": 1 << 1,
+    "midstamp": 1 << 2,
+    "acc_adapt": 1 << 3,
+    "rest_acc": 1 << 4,
+    "mag_gate": 1 << 5,
+    "mag_heading": 1 << 6,
+    "gyro_err": 1 << 7,
+    "acc_lpf": 1 << 8,
+}
+IMPROVED_ALL = (1 << 9) - 1
+
+_IMPROVED_FLOATS = (
+    "rest_gyro_th", "rest_acc_th", "rest_time", "rest_tau", "bias_tau", "bias_max",
+    "acc_sd_min", "acc_k_norm", "acc_k_gyro", "mag_norm_th", "mag_dip_th", "heading_sd",
+    "gyro_sd_min", "gyro_k_rate", "acc_lpf_tau", "yaw_rate_sd", "rate_ref",
+)  # fmt: skip
+
+
+class _CImproved(ctypes.Structure):
+    """Mirror of HuspImprovedParams (husp_improved_params.h)."""
+
+    _fields_ = [("features", ctypes.c_uint32)] + [(n, ctypes.c_float) for n in _IMPROVED_FLOATS]
 
 
 class _CParams(ctypes.Structure):
@@ -77,6 +108,7 @@ class _CParams(ctypes.Structure):
         ("mag_range", ctypes.c_float),
         ("dt_max", ctypes.c_float),
         ("gimbal_cos", ctypes.c_float),
+        ("improved", _CImproved),
     ]
 
 
@@ -105,6 +137,10 @@ class _CState(ctypes.Structure):
         ("n_resets", ctypes.c_uint32),
         ("n_dt_invalid", ctypes.c_uint32),
         ("variant", ctypes.c_int32),
+        ("gyro_bias", _c_float3),
+        ("rest", ctypes.c_uint32),
+        ("n_rest", ctypes.c_uint32),
+        ("n_mag_disturbed", ctypes.c_uint32),
     ]
 
 
@@ -134,8 +170,9 @@ def load_library() -> ctypes.CDLL:
     except OSError as e:
         raise FusionLibraryError(f"cannot load {path}: {e}") from e
     _declare(lib)
-    for name, mirror in (("params", _CParams), ("state", _CState)):
-        c_size = getattr(lib, f"husp_fusion_sizeof_{name}")()
+    for name, mirror in (("params", _CParams), ("state", _CState), ("improved", _CImproved)):
+        c_size = (lib.husp_improved_sizeof_params() if name == "improved"
+                  else getattr(lib, f"husp_fusion_sizeof_{name}")())  # fmt: skip
         if c_size != ctypes.sizeof(mirror):
             raise FusionLibraryError(
                 f"{path}: sizeof(HuspFusion{name.title()}) is {c_size} in C but "
@@ -160,6 +197,7 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.husp_fusion_sizeof_params.restype = ctypes.c_size_t
     lib.husp_fusion_sizeof_state.restype = ctypes.c_size_t
     lib.husp_fusion_sizeof_filter.restype = ctypes.c_size_t
+    lib.husp_improved_sizeof_params.restype = ctypes.c_size_t
     lib.husp_fusion_default_params.argtypes = [P(_CParams)]
     lib.husp_fusion_default_params.restype = None
     lib.husp_fusion_variant_params.argtypes = [P(_CParams), ctypes.c_int32]
@@ -210,6 +248,10 @@ def _from_c_struct(c: _CParams) -> dict[str, object]:
         v = getattr(c, name)
         if name == "variant":
             out[name] = _VARIANT_NAMES.get(int(v), str(int(v)))
+        elif ctype is _CImproved:
+            out[name] = {"features": int(v.features)} | {
+                n: float(getattr(v, n)) for n in _IMPROVED_FLOATS
+            }
         elif issubclass(ctype, ctypes.Array):
             out[name] = tuple(float(x) for x in v)
         else:
@@ -247,12 +289,21 @@ class FusionParams:
     mag_range: float | None = None
     dt_max: float | None = None
     gimbal_cos: float | None = None
+    #: The improved variant's own parameters (HuspImprovedParams): a dict of those to
+    #: change, e.g. {"features": 0} or {"rest_time": 3.0}; the others keep C's defaults.
+    improved: dict | None = None
 
     def __post_init__(self):
         defaults = c_defaults(self.variant)
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
-            if v is None:
+            if f.name == "improved":
+                given = dict(v or {})
+                unknown = set(given) - set(defaults["improved"])
+                if unknown:
+                    raise ValueError(f"unknown improved-variant parameter(s): {sorted(unknown)}")
+                self.improved = defaults["improved"] | given
+            elif v is None:
                 setattr(self, f.name, defaults[f.name])
             elif isinstance(defaults[f.name], tuple):
                 setattr(self, f.name, tuple(float(x) for x in np.asarray(v, dtype=float).ravel()))
@@ -265,6 +316,13 @@ class FusionParams:
             v = getattr(self, name)
             if name == "variant":
                 c.variant = VARIANTS[v]
+            elif ctype is _CImproved:
+                features = int(v["features"])
+                if not 0 <= features <= IMPROVED_ALL:
+                    raise ValueError(
+                        f"improved features {features:#x} outside 0..{IMPROVED_ALL:#x}"
+                    )
+                c.improved = _CImproved(features, *(float(v[n]) for n in _IMPROVED_FLOATS))
             elif issubclass(ctype, ctypes.Array):
                 vals = [float(x) for x in np.asarray(v, dtype=float).ravel()]
                 if len(vals) != ctype._length_:
@@ -278,9 +336,10 @@ class FusionParams:
                 setattr(c, name, float(v))
         bad = load_library().husp_fusion_params_check(ctypes.byref(c))
         if bad is not None:
-            raise ValueError(
-                f"FusionParams.{bad.decode()} is not valid: {getattr(self, bad.decode())!r}"
-            )
+            name = bad.decode()
+            value = (self.improved[name.split(".", 1)[1]] if name.startswith("improved.")
+                     else getattr(self, name))  # fmt: skip
+            raise ValueError(f"FusionParams.{name} is not valid: {value!r}")
         return c
 
     @classmethod
@@ -322,12 +381,15 @@ class FusionState:
     learn_remaining: int
     counters: dict[str, int]
     variant: str
+    gyro_bias: np.ndarray  # (3,) rad/s, probe frame: the all-axis bias + yaw-rate bias x b
+    rest: bool  # the improved variant detects rest
 
 
 @dataclass
 class FusionResult:
     """A recording through the filter: per sample euler (N, 3) rad [roll, pitch, yaw],
-    quat (N, 4) q(b->n) = (w, x, y, z), flags (N,) uint32 (Flag bits), bias (N,) rad/s."""
+    quat (N, 4) q(b->n) = (w, x, y, z), flags (N,) uint32 (Flag bits), bias (N,) rad/s (the
+    bias of the rate about the vertical: b, plus x · bias3 in the improved variant)."""
 
     euler: np.ndarray
     quat: np.ndarray
@@ -416,6 +478,7 @@ class DualEKF:
             ref_field=arr("ref_field"), yaw_rate=float(c.yaw_rate), flags=Flag(c.flags),
             started=bool(c.started), gimbal=bool(c.gimbal), learn_remaining=int(c.learn_remaining),
             counters=counters, variant=_VARIANT_NAMES.get(c.variant, str(c.variant)),
+            gyro_bias=arr("gyro_bias"), rest=bool(c.rest),
         )  # fmt: skip
 
 

@@ -41,14 +41,17 @@ def test_improved_filter_on_a_real_trial(stream):
 
 def test_improved_with_no_step_is_the_paper_bit_for_bit(stream):
     """The improved variant with every step off runs the paper's equations: same floats."""
+    import dataclasses
+
     from husp import fusion
     from husp.accuracy import frames
-    from husp.accuracy.improved import run_improved
 
     g, a, m = (frames.imu_to_probe(x) for x in (stream.gyr, stream.acc, stream.mag))
-    paper = fusion.run_recording(g, a, m, stream.dt, peers.husp_params("paper", stream.rate))
-    none = run_improved(g, a, m, stream.dt, peers.husp_params("paper", stream.rate), features=0)
-    np.testing.assert_array_equal(none, paper.euler)
+    p = peers.husp_params("paper", stream.rate)
+    paper = fusion.run_recording(g, a, m, stream.dt, p)
+    none_p = dataclasses.replace(p, variant="improved", improved={"features": 0})
+    none = fusion.run_recording(g, a, m, stream.dt, none_p)
+    np.testing.assert_array_equal(none.euler, paper.euler)
 
 
 def test_bench_writes_csv_markdown_and_plot(tmp_path):

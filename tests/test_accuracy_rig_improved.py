@@ -2,10 +2,12 @@
 variant: the simulated servo-rig tests 1-3 at 30 Hz and the yaw-bias experiment, through the
 same simulator and the real C filter."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from husp.accuracy.improved import run_improved
+from husp import fusion
 from husp.sim.rig import BIAS_DPS, filter_params, run_rig_test
 
 SEED = 1
@@ -35,7 +37,10 @@ def test_improved_estimates_a_1_dps_yaw_bias_within_005_dps_after_60_s():
     cfg = Mpu9150Config(gyro_bias=[0.0, 0.0, np.radians(BIAS_DPS)])
     s = Mpu9150Model(cfg).simulate(motion, 30.0, SEED)
     params = filter_params(s, (0.0, 10.0), variant="improved", learn_s=None)
-    euler, bias = run_improved(s.gyr, s.acc, s.mag, s.dt, params, return_bias=True)
+    res = fusion.run_recording(
+        s.gyr, s.acc, s.mag, s.dt, dataclasses.replace(params, variant="improved")
+    )
+    euler, bias = res.euler, res.bias
     k = int(np.searchsorted(s.t, t_eval))
     assert np.degrees(abs(bias[k] - s.gyro_bias[k, 2])) < 0.05
     err = wrap_rad(euler[:, 2] - s.truth.euler[:, 2])

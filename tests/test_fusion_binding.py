@@ -46,11 +46,48 @@ def test_struct_layout_matches_c():
         n for n, _ in type(c_params)._fields_
     ]
     # ...and a round trip through C keeps every value.
-    p = FusionParams(gyro_var=(1e-6, 2e-6, 3e-6), learn_ref_samples=7, gimbal_cos=0.1)
+    p = FusionParams(
+        gyro_var=(1e-6, 2e-6, 3e-6), learn_ref_samples=7, gimbal_cos=0.1,
+        improved={"features": 5, "rest_time": 2.5},
+    )  # fmt: skip
     q = FusionParams.from_c(p.to_c())
     assert q.variant == p.variant
-    for f in dataclasses.fields(FusionParams)[1:]:
+    assert q.improved.keys() == p.improved.keys()
+    for name, v in p.improved.items():
+        assert np.isclose(q.improved[name], v, rtol=1e-6), name
+    for f in dataclasses.fields(FusionParams)[1:-1]:
         assert np.allclose(getattr(q, f.name), getattr(p, f.name), rtol=1e-6), f.name
+
+
+def test_improved_params_state_and_flags_through_the_one_binding():
+    """The improved variant's parameters go in through FusionParams (the public init), its
+    three-axis gyro bias and rest flag come out in the state, its flags have names."""
+    assert fusion.c_defaults("improved")["improved"]["features"] == sum(
+        fusion.IMPROVED_FEATURES[n]
+        for n in ("bias3", "exact", "midstamp", "gyro_err", "acc_lpf", "mag_gate", "mag_heading")
+    )
+    with pytest.raises(ValueError, match="unknown improved-variant parameter"):
+        FusionParams(variant="improved", improved={"no_such": 1.0})
+    with pytest.raises(ValueError, match=r"improved\.rest_tau is not valid: -1"):
+        FusionParams(variant="improved", improved={"rest_tau": -1.0}).to_c()
+    bias = np.array([0.01, -0.02, 0.005])
+    euler = (0.2, -0.1, 1.0)
+    n = 30 * 20
+    gyr, acc, mag = static_recording(euler, n, gyro_sd=0.0, acc_sd=0.0, mag_sd=0.0)
+    gyr = gyr + bias
+    ekf = DualEKF(FusionParams(variant="improved", improved={"rest_time": 1.0}))
+    flags = Flag.NONE
+    for k in range(n):
+        flags = ekf.update(gyr[k], acc[k], mag[k], 1 / 30)
+    s = ekf.state()
+    assert Flag.IMP_REST in flags and s.rest and s.counters["n_rest"] > 0
+    np.testing.assert_allclose(s.gyro_bias, bias, atol=3e-4)
+    # With BIAS3 off the variant learns no all-axis bias: only the yaw-rate one, along x.
+    ekf = DualEKF(FusionParams(variant="improved", improved={"features": 0}))
+    for k in range(60):
+        ekf.update(gyr[k], acc[k], mag[k], 1 / 30)
+    s = ekf.state()
+    np.testing.assert_allclose(s.gyro_bias, s.tilt_x * s.bias, atol=1e-7)
 
 
 def test_flags_match_c():

@@ -6,8 +6,10 @@ set(HUSP_FUSION_SOURCES
   husp_tilt_ekf.c
   husp_heading_ekf.c
   husp_fusion.c
+  husp_fusion_params.c
   husp_fusion_batch.c
   husp_improved.c
+  husp_improved_params.c
   husp_fusion_imu.c
 )
 option(HUSP_BUILD_SHARED "build libhusp_fusion.so for the Python binding" ON)

@@ -1,4 +1,4 @@
-/* A whole recording through the dual EKF in one call: the loop stays in C, so the Python
+/* A whole recording through the dual EKF (either variant, its parameters in p) in one call: the loop stays in C, so the Python
  * binding (and anything else) processes long recordings at C speed. */
 #include <stddef.h>
 
@@ -33,7 +33,9 @@ uint32_t husp_fusion_run(const HuspFusionParams *p, size_t n, const float *gyr,
         if (quat_out)
             husp_euler_to_quat(e, &quat_out[4 * k]); /* = husp_fusion_get_quat */
         if (bias_out)
-            bias_out[k] = f.heading.bias;
+            bias_out[k] = p->variant == HUSP_VARIANT_IMPROVED
+                              ? husp_improved_yaw_bias(&f.imp, &f.core)
+                              : f.core.heading.bias;
     }
     return all;
 }

@@ -7,7 +7,7 @@
 #ifndef HUSP_FUSION_IMU_H
 #define HUSP_FUSION_IMU_H
 
-#include "fusion/husp_fusion.h"
+#include "fusion/husp_fusion_params.h"
 #include "imu/husp_imu_settings.h"
 
 /* Sets gyro_range, acc_range (0.99 x full scale), gyro_var and acc_var (datasheet noise

@@ -1,61 +1,16 @@
 /* The IMPROVED variant's steps (see husp_improved.h for what each feature does and why).
- * Called from husp_fusion_update in place of the paper's tilt_step + heading_step; reuses
+ * Composed by husp_fusion_update in place of the paper's tilt and heading steps, over
+ * explicit structs (husp_improved.h); reuses
  * the Tilt and Heading EKFs' own functions wherever the paper's step is kept. */
 #include <math.h>
 #include <string.h>
 
 #include "fusion/husp_euler.h"
-#include "fusion/husp_improved_step.h"
+#include "fusion/husp_improved.h"
+#include "fusion/husp_tilt_ekf.h"
 #include "fusion/husp_mat.h"
 
 #define DEG 0.0174532925199433f
-
-void husp_improved_default_params(HuspImprovedParams *p)
-{
-    if (!p)
-        return;
-    memset(p, 0, sizeof *p);
-    /* On by default: the steps that lower the error on BROAD's undisturbed trials at 30 Hz
-     * (the tuning set) without raising it on the disturbed ones (docs/accuracy.md,
-     * ablation). The others stay available for the ablation and other sensors. */
-    p->features = HUSP_IMP_DEFAULT;
-    /* Rest detector: VQF's defaults (Laidig & Seel 2023, restThGyr 2 deg/s, restThAcc
-     * 0.5 m/s^2, restMinT 1.5 s, restFilterTau 0.5 s). */
-    p->rest_gyro_th = 2.0f * DEG;
-    p->rest_acc_th = 0.5f;
-    p->rest_time = 1.5f;
-    p->rest_tau = 0.5f;
-    p->bias_tau = 2.0f;
-    p->bias_max = 5.0f * DEG; /* MPU-9150 datasheet: +-20 deg/s initial ZRO; after the
-                                 driver's calibration a few deg/s at most */
-    /* Dynamic acceleration (ACC_ADAPT, off by default): a hand-held probe's linear
-     * accelerations are ~0.5-2 m/s^2. Off because a norm test selects the samples whose
-     * linear acceleration is horizontal (| |a| - g | small) and so biases the tilt; ACC_LPF
-     * averages them out instead. */
-    p->acc_sd_min = 0.5f;
-    p->acc_k_norm = 2.0f;
-    p->acc_k_gyro = 0.5f;
-    /* Magnetic disturbance (MAG_GATE): the Earth field's norm and dip are constant in a
-     * room to a few percent and about a degree; iron and magnets change them more. Tuned on
-     * BROAD's undisturbed trials at 30 Hz (docs/accuracy.md): 4 % and 1.5 deg. */
-    p->mag_norm_th = 0.04f;
-    p->mag_dip_th = 1.5f * DEG;
-    /* Compass heading sd on top of the field noise (soft iron, residual disturbance). */
-    p->heading_sd = 3.0f * DEG;
-    /* GYRO_ERR: a rate error floor of 0.15 deg/s (bias left over after the rest estimate,
-     * scale-factor error at moderate rates; tuned on the undisturbed trials); no part
-     * proportional to |w| (it makes the tilt trust the accelerometer most in the fastest,
-     * most accelerated movements). */
-    p->gyro_sd_min = 0.15f * DEG;
-    p->gyro_k_rate = 0.0f;
-    p->yaw_rate_sd = 0.0f;
-    /* ACC_LPF: 1 s, between a hand's back-and-forth (~1 Hz) and the gyro's drift. */
-    p->acc_lpf_tau = 1.0f;
-    /* The per-sample variances (the paper's MPU-9150 defaults, the floors above) are those
-     * of 30 Hz samples, each an average over its interval: at f Hz a sample averages
-     * 30/f as many raw readings, so its variance is f/30 times larger. */
-    p->rate_ref = 30.0f;
-}
 
 void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p)
 {
@@ -67,8 +22,6 @@ void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p)
     else
         husp_improved_default_params(&s->p);
 }
-
-size_t husp_improved_sizeof_params(void) { return sizeof(HuspImprovedParams); }
 
 /* M = exp(-[w dt]x): how the probe-frame coordinates of a fixed n-frame vector change over
  * a step with constant body rate w (x' = x X w, integrated exactly; Rodrigues). */
@@ -263,39 +216,38 @@ static bool heading_innovation(const float E[9], const float m[3], const float r
 
 /* E from the core's tilt and yaw when they were changed outside this step (start, reset,
  * the end of reference learning, a re-seed). */
-static void sync_attitude(HuspFusion *f)
+static void sync_attitude(HuspImproved *s, const HuspDualState *c)
 {
-    HuspImproved *s = &f->imp;
-    if (s->e_valid && f->heading.psi == s->psi_sync && f->tilt.x[0] == s->x_sync[0] &&
-        f->tilt.x[1] == s->x_sync[1] && f->tilt.x[2] == s->x_sync[2])
+    if (s->e_valid && c->heading.psi == s->psi_sync && c->tilt.x[0] == s->x_sync[0] &&
+        c->tilt.x[1] == s->x_sync[1] && c->tilt.x[2] == s->x_sync[2])
         return;
     float euler[3];
-    husp_fusion_get_euler(f, euler);
+    husp_tilt_angles(c->tilt.x, &euler[HUSP_ROLL], &euler[HUSP_PITCH]);
+    euler[HUSP_YAW] = c->heading.psi;
     husp_euler_to_matrix(euler, s->E);
     s->e_valid = 1;
 }
 
 /* Tilt and yaw written back from E for everything that reads the core's state. */
-static void publish_attitude(HuspFusion *f)
+static void publish_attitude(HuspImproved *s, HuspDualState *c)
 {
-    HuspImproved *s = &f->imp;
     const float x[3] = {s->E[2], s->E[5], s->E[8]};
     const float n = husp_vec3_norm(x);
     for (int i = 0; i < 3; i++)
-        f->tilt.x[i] = x[i] / n;
-    f->heading.psi = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
-    memcpy(s->x_sync, f->tilt.x, sizeof s->x_sync);
-    s->psi_sync = f->heading.psi;
+        c->tilt.x[i] = x[i] / n;
+    c->heading.psi = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
+    memcpy(s->x_sync, c->tilt.x, sizeof s->x_sync);
+    s->psi_sync = c->heading.psi;
 }
 
 /* The accelerometer's variance for this sample (ACC_ADAPT, REST_ACC). */
-static void acc_variance(const HuspFusion *f, const float a[3], const float w[3], float var[3])
+static void acc_variance(const HuspImproved *s, const HuspFusionParams *p, const float a[3],
+                         const float w[3], float var[3])
 {
-    const HuspImproved *s = &f->imp;
     for (int i = 0; i < 3; i++)
-        var[i] = f->params.acc_var[i];
+        var[i] = p->acc_var[i];
     if ((s->p.features & HUSP_IMP_ACC_ADAPT) && !((s->p.features & HUSP_IMP_REST_ACC) && s->rest)) {
-        const float dn = husp_vec3_norm(a) - f->params.gravity;
+        const float dn = husp_vec3_norm(a) - p->gravity;
         const float extra = sq(s->p.acc_sd_min) + sq(s->p.acc_k_norm * dn) +
                             sq(s->p.acc_k_gyro) * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
         for (int i = 0; i < 3; i++)
@@ -329,14 +281,13 @@ static void acc_lowpass(HuspImproved *s, const float M[9], const float a[3], flo
 }
 
 /* The full-attitude propagation (EXACT). */
-static uint32_t step_exact(HuspFusion *f, const float w[3], const float gvar[3],
-                           const float hvar[3], const float a[3],
-                           bool acc_ok, const float m[3], bool mag_ok, float dt)
+static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                           const float w[3], const float gvar[3], const float hvar[3],
+                           const float a[3], bool acc_ok, const float m[3], bool mag_ok,
+                           float dt)
 {
-    const HuspFusionParams *p = &f->params;
-    HuspImproved *s = &f->imp;
     uint32_t fl = 0;
-    sync_attitude(f);
+    sync_attitude(s, c);
 
     /* Prediction: E' = M E, exactly; the tilt covariance by M, the heading's by the rate
      * noise about the vertical (x . w: bounded at any attitude), the yaw-rate bias. */
@@ -344,87 +295,85 @@ static uint32_t step_exact(HuspFusion *f, const float w[3], const float gvar[3],
     step_rotation(w, dt, M);
     husp_mat3_mul(M, s->E, En);
     memcpy(s->E, En, sizeof En);
-    tilt_cov_predict(&f->tilt, M, w, dt, gvar);
-    turn_yaw(s->E, -f->heading.bias * dt);
+    tilt_cov_predict(&c->tilt, M, w, dt, gvar);
+    turn_yaw(s->E, -c->heading.bias * dt);
     orthonormalise(s->E);
-    const float *x = f->tilt.x;
+    const float *x = c->tilt.x;
     float rate_var = x[0] * x[0] * hvar[0] + x[1] * x[1] * hvar[1] + x[2] * x[2] * hvar[2];
     if (s->p.features & HUSP_IMP_MAG_HEADING)
         rate_var += sq(s->p.yaw_rate_sd);
     {
-        const float p00 = f->heading.P[0], p01 = f->heading.P[1], p11 = f->heading.P[3];
-        f->heading.P[0] = p00 - 2.0f * dt * p01 + dt * dt * p11 + rate_var * dt * dt;
-        f->heading.P[1] = f->heading.P[2] = p01 - dt * p11;
-        f->heading.P[3] = p11 + p->bias_var_rate * dt;
+        const float p00 = c->heading.P[0], p01 = c->heading.P[1], p11 = c->heading.P[3];
+        c->heading.P[0] = p00 - 2.0f * dt * p01 + dt * dt * p11 + rate_var * dt * dt;
+        c->heading.P[1] = c->heading.P[2] = p01 - dt * p11;
+        c->heading.P[3] = p11 + p->bias_var_rate * dt;
     }
     float xe[3] = {s->E[2], s->E[5], s->E[8]};
-    memcpy(f->tilt.x, xe, sizeof xe);
-    f->yaw_rate = husp_vec3_dot(xe, w);
+    memcpy(c->tilt.x, xe, sizeof xe);
+    c->yaw_rate = husp_vec3_dot(xe, w);
 
     /* Tilt correction; E turned onto the corrected x. */
     if (acc_ok) {
         float var[3], af[3];
-        acc_variance(f, a, w, var);
+        acc_variance(s, p, a, w, var);
         const float r = rate_scale(&s->p, dt);
         var[0] *= r, var[1] *= r, var[2] *= r;
         if (s->p.features & HUSP_IMP_ACC_LPF)
             acc_lowpass(s, M, a, dt, af);
         else
             memcpy(af, a, sizeof af);
-        if (husp_tilt_correct(&f->tilt, af, p->gravity, var))
-            turn_onto(s->E, xe, f->tilt.x);
+        if (husp_tilt_correct(&c->tilt, af, p->gravity, var))
+            turn_onto(s->E, xe, c->tilt.x);
         else
             fl |= HUSP_FLAG_NUMERIC;
     }
-    f->gimbal = sqrtf(s->E[5] * s->E[5] + s->E[8] * s->E[8]) < p->gimbal_cos;
-    if (f->gimbal)
+    c->gimbal = sqrtf(s->E[5] * s->E[5] + s->E[8] * s->E[8]) < p->gimbal_cos;
+    if (c->gimbal)
         fl |= HUSP_FLAG_GIMBAL; /* reported only: the heading stays defined here */
 
     /* Heading correction about the vertical. */
-    if (mag_ok && f->learn_remaining == 0) {
+    if (mag_ok && c->learn_remaining == 0) {
         const float xd[3] = {s->E[2], s->E[5], s->E[8]};
         s->mag_disturbed = (s->p.features & HUSP_IMP_MAG_GATE) &&
-                           field_disturbed(&s->p, m, xd, f->ref_field);
+                           field_disturbed(&s->p, m, xd, c->ref_field);
         if (s->mag_disturbed) {
             fl |= HUSP_FLAG_IMP_MAG_DISTURBED;
         } else if (s->p.features & HUSP_IMP_MAG_HEADING) {
             float nu, h2;
-            if (heading_innovation(s->E, m, f->ref_field, &nu, &h2)) {
+            if (heading_innovation(s->E, m, c->ref_field, &nu, &h2)) {
                 const float var = ((p->mag_var[0] + p->mag_var[1]) * 0.5f / h2 +
                                    sq(s->p.heading_sd)) *
                                   rate_scale(&s->p, dt);
-                turn_yaw(s->E, heading_correct_scalar(&f->heading, nu, var));
+                turn_yaw(s->E, heading_correct_scalar(&c->heading, nu, var));
             }
         } else {
             /* the paper's 3-axis correction (eq. 21-22), applied as a turn about the vertical */
             const float psi0 = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
-            HuspHeadingEkf h = f->heading;
+            HuspHeadingEkf h = c->heading;
             h.psi = psi0;
-            if (husp_heading_correct(&h, xd, m, f->ref_field, p->mag_var)) {
+            if (husp_heading_correct(&h, xd, m, c->ref_field, p->mag_var)) {
                 turn_yaw(s->E, husp_wrap_pi(h.psi - psi0));
-                h.psi = f->heading.psi;
-                f->heading = h;
+                h.psi = c->heading.psi;
+                c->heading = h;
             } else {
                 fl |= HUSP_FLAG_NUMERIC;
             }
         }
     }
-    publish_attitude(f);
+    publish_attitude(s, c);
     return fl;
 }
 
-bool husp_improved_replaces_steps(const HuspFusion *f)
+bool husp_improved_replaces_steps(const HuspImproved *s, int32_t variant)
 {
-    return f->params.variant == HUSP_VARIANT_IMPROVED && (f->imp.p.features & HUSP_IMP_EXACT);
+    return variant == HUSP_VARIANT_IMPROVED && (s->p.features & HUSP_IMP_EXACT);
 }
 
 /* The rate the filters see (bias-corrected) and the gyro variances for the tilt (gvar, with
  * GYRO_ERR's floor) and the heading (hvar). */
-static void body_rate(const HuspFusion *f, const float gyr[3], bool gyro_ok, float dt,
-                      float w[3], float gvar[3], float hvar[3])
+static void body_rate(const HuspImproved *s, const HuspFusionParams *p, const float gyr[3],
+                      bool gyro_ok, float dt, float w[3], float gvar[3], float hvar[3])
 {
-    const HuspFusionParams *p = &f->params;
-    const HuspImproved *s = &f->imp;
     if (!gyro_ok) {
         const float r2 = p->gyro_range * p->gyro_range;
         for (int i = 0; i < 3; i++)
@@ -460,14 +409,14 @@ static void to_interval_end(const HuspImproved *s, const float w[3], float dt, c
     husp_mat3_mul_vec(Mh, v, out);
 }
 
-uint32_t husp_improved_inputs(HuspFusion *f, const float gyr[3], bool gyro_ok,
-                              const float acc[3], bool acc_ok, const float mag[3], bool mag_ok,
-                              float dt, float gyr_out[3], float acc_out[3], float mag_out[3])
+uint32_t husp_improved_inputs(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                              const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                              const float mag[3], bool mag_ok, float dt, float gyr_out[3],
+                              float acc_out[3], float mag_out[3])
 {
-    HuspImproved *s = &f->imp;
-    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &f->heading.bias);
+    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &c->heading.bias);
     float w[3], gvar[3], hvar[3];
-    body_rate(f, gyr, gyro_ok, dt, w, gvar, hvar); /* w = 0 without a usable gyro */
+    body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar); /* w = 0 without a usable gyro */
     for (int i = 0; i < 3; i++)
         gyr_out[i] = gyro_ok ? w[i] : gyr[i]; /* a bad sample: the paper's step judges it */
     to_interval_end(s, w, dt, acc, acc_ok, acc_out);
@@ -477,56 +426,34 @@ uint32_t husp_improved_inputs(HuspFusion *f, const float gyr[3], bool gyro_ok,
     return s->rest ? HUSP_FLAG_IMP_REST : 0u;
 }
 
-uint32_t husp_improved_step(HuspFusion *f, const float gyr[3], bool gyro_ok, const float acc[3],
-                            bool acc_ok, const float mag[3], bool mag_ok, float dt)
+uint32_t husp_improved_step(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                            const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                            const float mag[3], bool mag_ok, float dt)
 {
-    HuspImproved *s = &f->imp;
     uint32_t fl = 0;
-    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &f->heading.bias);
+    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &c->heading.bias);
     if (s->rest)
         fl |= HUSP_FLAG_IMP_REST, s->n_rest++;
     float w[3], gvar[3], hvar[3], a[3], m[3];
-    body_rate(f, gyr, gyro_ok, dt, w, gvar, hvar);
+    body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar);
     to_interval_end(s, w, dt, acc, acc_ok, a);
     to_interval_end(s, w, dt, mag, mag_ok, m);
-    fl |= step_exact(f, w, gvar, hvar, a, acc_ok, m, mag_ok, dt);
+    fl |= step_exact(s, c, p, w, gvar, hvar, a, acc_ok, m, mag_ok, dt);
     if (fl & HUSP_FLAG_IMP_MAG_DISTURBED)
         s->n_mag_disturbed++;
     return fl;
 }
 
-uint32_t husp_improved_run(const HuspFusionParams *p, const HuspImprovedParams *ip, size_t n,
-                           const float *gyr, const float *acc, const float *mag, const float *dt,
-                           size_t n_dt, float *euler_out, float *bias_out, uint32_t *flags_out)
+void husp_improved_gyro_bias(const HuspImproved *s, const HuspDualState *c, float bias[3])
 {
-    if (!p || !gyr || !acc || !dt || (n_dt != 1 && n_dt != n))
-        return HUSP_FLAG_BAD_ARG;
-    HuspFusionParams q = *p;
-    q.variant = HUSP_VARIANT_IMPROVED;
-    HuspFusion f;
-    husp_fusion_init(&f, &q);
-    if (ip)
-        husp_improved_init(&f.imp, ip);
-    uint32_t all = 0;
-    for (size_t k = 0; k < n; k++) {
-        const uint32_t fl = husp_fusion_update(&f, &gyr[3 * k], &acc[3 * k],
-                                               mag ? &mag[3 * k] : NULL, dt[n_dt == 1 ? 0 : k]);
-        all |= fl;
-        if (flags_out)
-            flags_out[k] = fl;
-        if (euler_out)
-            husp_fusion_get_euler(&f, &euler_out[3 * k]);
-        if (bias_out)
-            bias_out[k] = husp_improved_yaw_bias(&f);
-    }
-    return all;
+    const bool bias3 = (s->p.features & HUSP_IMP_BIAS3) != 0;
+    for (int i = 0; i < 3; i++)
+        bias[i] = (bias3 ? s->bias[i] : 0.0f) + c->tilt.x[i] * c->heading.bias;
 }
 
-float husp_improved_yaw_bias(const HuspFusion *f)
+float husp_improved_yaw_bias(const HuspImproved *s, const HuspDualState *c)
 {
-    const float *b = f->imp.bias;
-    const float b3 = (f->imp.p.features & HUSP_IMP_BIAS3)
-                         ? f->tilt.x[0] * b[0] + f->tilt.x[1] * b[1] + f->tilt.x[2] * b[2]
-                         : 0.0f;
-    return b3 + f->heading.bias;
+    const float *b = s->bias, *x = c->tilt.x;
+    const float b3 = (s->p.features & HUSP_IMP_BIAS3) ? x[0] * b[0] + x[1] * b[1] + x[2] * b[2] : 0.0f;
+    return b3 + c->heading.bias;
 }

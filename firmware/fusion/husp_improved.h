@@ -1,44 +1,7 @@
-/* The IMPROVED variant of the dual EKF: the same two filters (Tilt EKF on x, Heading EKF on
- * [psi, b]) with steps that the paper's variant does not have, each switchable on its own
- * (features bitmask) so that its effect can be measured (docs/accuracy.md, ablation).
- *
- *   BIAS3       gyro bias on all three axes, learnt while the probe is at rest (rest =
- *               gyro and accelerometer steady for rest_time; VQF's rest detector idea).
- *   EXACT       the whole attitude E_n^b is kept as a matrix and turned by the exact
- *               rotation of each step (Rodrigues) instead of the first-order Euler steps
- *               of eq. 9 and eq. 17 (at 30 Hz a fast movement turns the probe by tens of
- *               degrees a step); the Tilt EKF's correction turns E by the smallest rotation
- *               taking x to its corrected value, the Heading EKF's turns it about the
- *               vertical (E R_z). x and psi are read back from E, so the Euler form's
- *               singularity no longer freezes the yaw near pitch +-90 deg: the heading is a
- *               rotation about the vertical, well defined at any attitude.
- *   MIDSTAMP    an interval-averaged sample (the MPU's DLPF at 30 Hz) describes the middle
- *               of its interval, the state after the prediction its end: the accelerometer
- *               and magnetometer are turned by the second half of the step's rotation.
- *   ACC_ADAPT   accelerometer variance grown by the dynamic acceleration it cannot tell from
- *               gravity: acc_sd_min^2 + (acc_k_norm (|a| - g))^2 + (acc_k_gyro |w|)^2.
- *   REST_ACC    at rest the accelerometer is trusted at its noise level (no dynamic term).
- *   MAG_GATE    magnetic disturbance rejection: no heading correction while the field's norm
- *               or dip angle differ from the reference's by more than mag_norm_th / mag_dip_th;
- *               the heading then runs on the (bias-corrected) gyro alone.
- *   GYRO_ERR    tilt process noise beyond the gyro's white noise: a floor gyro_sd_min (bias
- *               left over, scale factor) and, optionally, gyro_k_rate |w| (0 by default: it
- *               makes the tilt trust the accelerometer most in the most accelerated moves).
- *   ACC_LPF     the accelerometer is low-passed in a gyro-only strapdown frame I (which turns
- *               with the probe but is never corrected) before it corrects the tilt, as VQF
- *               does (Laidig & Seel 2023): linear accelerations of a moving hand average out
- *               there over acc_lpf_tau, gravity does not; with the Kalman correction's own
- *               first-order response this is a second-order low-pass on them.
- *   MAG_HEADING the heading is corrected with a scalar measurement, the angle between the
- *               horizontal part of the field seen in n (E^T m) and the reference's, with sd
- *               sqrt(mag_var / |m_horizontal|^2 + heading_sd^2), instead of the 3-axis field
- *               of eq. 21-22: tilt errors and the vertical field do not leak into yaw.
- *
- * Without EXACT the paper's own steps run, on the BIAS3/MIDSTAMP inputs
- * (husp_improved_inputs); the other steps need EXACT. With no bit set the variant computes
- * exactly what the paper's does. Off by default: ACC_ADAPT, REST_ACC (a norm test keeps the
- * samples whose linear acceleration is horizontal and so biases the tilt; ACC_LPF instead).
- * Besides the bits, rate_ref scales every per-sample variance with the sample rate.
+/* The IMPROVED variant's state and steps (what each step does: husp_improved_params.h).
+ * The steps work on explicit structs: the variant's own state (HuspImproved), the two EKFs
+ * and what they share (HuspDualState) and the parameters (HuspFusionParams); the dual EKF
+ * (husp_fusion.c) composes them, and this file needs nothing of husp_fusion.h.
  *
  * Float32, no heap; the state lives in HuspFusion (member imp). */
 #ifndef HUSP_IMPROVED_H
@@ -48,50 +11,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
-enum {
-    HUSP_IMP_BIAS3 = 1u << 0,
-    HUSP_IMP_EXACT = 1u << 1,
-    HUSP_IMP_MIDSTAMP = 1u << 2,
-    HUSP_IMP_ACC_ADAPT = 1u << 3,
-    HUSP_IMP_REST_ACC = 1u << 4,
-    HUSP_IMP_MAG_GATE = 1u << 5,
-    HUSP_IMP_MAG_HEADING = 1u << 6,
-    HUSP_IMP_GYRO_ERR = 1u << 7,
-    HUSP_IMP_ACC_LPF = 1u << 8,
-    HUSP_IMP_ALL = (1u << 9) - 1u,
-    HUSP_IMP_DEFAULT = HUSP_IMP_BIAS3 | HUSP_IMP_EXACT | HUSP_IMP_MIDSTAMP | HUSP_IMP_GYRO_ERR |
-                       HUSP_IMP_ACC_LPF | HUSP_IMP_MAG_GATE | HUSP_IMP_MAG_HEADING,
-};
-
-/* Flags of the improved variant (the bits 16-31 husp_fusion.h reserves for variants). */
-enum {
-    HUSP_FLAG_IMP_REST = 1u << 16,          /* at rest: gyro bias learnt this step */
-    HUSP_FLAG_IMP_MAG_DISTURBED = 1u << 17, /* field norm/dip off: no heading correction */
-};
-
-/* Parameters; defaults (husp_improved_default_params) in brackets, docs/accuracy.md says
- * where each comes from. */
-typedef struct {
-    uint32_t features;  /* HUSP_IMP_* bits [HUSP_IMP_DEFAULT] */
-    float rest_gyro_th; /* rest: |w| and |w - w_lowpass| below this, rad/s [2 deg/s] */
-    float rest_acc_th;  /* rest: |a - a_lowpass| below this, m/s^2 [0.5] */
-    float rest_time;    /* rest after this long steady, s [1.5] */
-    float rest_tau;     /* time constant of the rest low-passes, s [0.5] */
-    float bias_tau;     /* time constant of the bias average at rest, s [2.0] */
-    float bias_max;     /* |bias| per axis clamped to this, rad/s [5 deg/s] */
-    float acc_sd_min;   /* sd of unmodelled acceleration in motion, m/s^2 [see .c] */
-    float acc_k_norm;   /* sd per m/s^2 of | |a| - g | [see .c] */
-    float acc_k_gyro;   /* sd per rad/s of |w|, m/s^2 / (rad/s) [see .c] */
-    float mag_norm_th;  /* disturbed when | |m| / |H| - 1 | exceeds this [see .c] */
-    float mag_dip_th;   /* disturbed when |dip - dip_ref| exceeds this, rad [see .c] */
-    float heading_sd;   /* sd of the compass heading, rad [see .c] */
-    float gyro_sd_min;  /* extra gyro sd, rad/s [see .c] */
-    float gyro_k_rate;  /* extra gyro sd per rad/s of |w| [see .c] */
-    float acc_lpf_tau;  /* time constant of ACC_LPF's low-pass, s [see .c] */
-    float yaw_rate_sd;  /* extra sd of the rate about the vertical, rad/s (MAG_HEADING) [see .c] */
-    float rate_ref;     /* Hz the per-sample variances are meant for; at another rate f they
-                           are scaled by f / rate_ref (0: not scaled) [30] */
-} HuspImprovedParams;
+#include "fusion/husp_dual_state.h"
+#include "fusion/husp_fusion_flags.h"
+#include "fusion/husp_fusion_params.h"
+#include "fusion/husp_improved_params.h"
 
 typedef struct {
     HuspImprovedParams p;
@@ -110,10 +33,33 @@ typedef struct {
     uint32_t n_rest, n_mag_disturbed;
 } HuspImproved;
 
-void husp_improved_default_params(HuspImprovedParams *p);
 void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p);
 
-/* The step and the batch run that use HuspFusion: husp_improved_step.h. */
-size_t husp_improved_sizeof_params(void);
+/* True when the improved variant replaces the paper's tilt and heading steps (IMPROVED with
+ * EXACT); otherwise the paper's steps run, on husp_improved_inputs' inputs. */
+bool husp_improved_replaces_steps(const HuspImproved *s, int32_t variant);
+
+/* Without EXACT: the inputs the paper's steps get in the improved variant: the rate with the
+ * all-axis bias removed (BIAS3; the rest detector runs), accelerometer and magnetometer
+ * moved to the interval's end (MIDSTAMP). Each output is a copy when its step is off.
+ * Returns HUSP_FLAG_IMP_REST when at rest. */
+uint32_t husp_improved_inputs(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                              const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                              const float mag[3], bool mag_ok, float dt, float gyr_out[3],
+                              float acc_out[3], float mag_out[3]);
+
+/* The Tilt and Heading steps of the improved variant for one sample (EXACT); replaces the
+ * paper's tilt and heading steps (inputs already checked by husp_fusion_update). */
+uint32_t husp_improved_step(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                            const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                            const float mag[3], bool mag_ok, float dt);
+
+/* The whole gyro bias the filter estimates, in the probe frame (rad/s): the all-axis bias
+ * learnt at rest (BIAS3, 0 without it) plus the Heading EKF's yaw-rate bias b along the
+ * vertical (x b, x the down vector in the probe frame), so that x . bias is the bias of
+ * the rate about the vertical. */
+void husp_improved_gyro_bias(const HuspImproved *s, const HuspDualState *c, float bias[3]);
+/* The bias of the rate about the vertical: x . bias3 (BIAS3) + b (rad/s). */
+float husp_improved_yaw_bias(const HuspImproved *s, const HuspDualState *c);
 
 #endif

@@ -49,7 +49,7 @@ static float run(HuspFusion *f, long n)
     int k = 0;
     for (long i = 0; i < n; i++) {
         husp_fusion_update(f, gyr[k], acc[k], mag[k], 1.0f / 30.0f);
-        acc_sum += f->heading.psi;
+        acc_sum += f->core.heading.psi;
         if (++k == TABLE)
             k = 0;
     }

@@ -43,7 +43,7 @@ int main(int argc, char **argv)
             check += gyr[0] + acc[0] + mag[0];
         else
             husp_fusion_update(&f, gyr, acc, mag, 1.0f / 30.0f);
-        check += f.heading.psi;
+        check += f.core.heading.psi;
     }
     printf("%s updates %ld checksum %.6f\n", argv[1], n, (double)check);
     return 0;

@@ -487,7 +487,7 @@ static void reset_path(void)
     float gyr[3] = {0, 0, 0}, acc[3], mag[3];
     t_sensors(E, T_FIELD, acc, mag);
     husp_fusion_update(&f, gyr, acc, mag, DT);
-    f.tilt.P[4] = NAN;
+    f.core.tilt.P[4] = NAN;
     const uint32_t fl = husp_fusion_update(&f, gyr, acc, mag, DT);
     HUSP_CHECK(fl & HUSP_FLAG_STATE_RESET);
     HUSP_CHECK(state_is_finite(&f));
@@ -565,7 +565,7 @@ static void batch_equals_loop(void)
             husp_fusion_get_euler(&f, e);
             husp_fusion_get_quat(&f, q);
             same &= fl == flags[k] && memcmp(e, euler[k], sizeof e) == 0 &&
-                    memcmp(q, quat[k], sizeof q) == 0 && f.heading.bias == bias[k];
+                    memcmp(q, quat[k], sizeof q) == 0 && f.core.heading.bias == bias[k];
         }
         HUSP_CHECK(same);
         HUSP_CHECK(flags[50] & HUSP_FLAG_ACC_REJECTED);

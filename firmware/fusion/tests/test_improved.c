@@ -6,7 +6,6 @@
 
 #include "fusion/husp_euler.h"
 #include "fusion/husp_fusion.h"
-#include "fusion/husp_improved_step.h"
 #include "tests/husp_test.h"
 
 #define DT (1.0f / 30.0f)
@@ -43,10 +42,10 @@ static void test_no_steps_is_the_paper(void)
     HuspImprovedParams ip;
     husp_improved_default_params(&ip);
     ip.features = 0;
+    pi.improved = ip;
     HuspFusion a, b;
     husp_fusion_init(&a, &pp);
     husp_fusion_init(&b, &pi);
-    husp_improved_init(&b.imp, &ip);
     int same = 1;
     for (int k = 0; k < 300; k++) {
         const float t = (float)k * DT;
@@ -108,8 +107,13 @@ static void test_gyro_bias_on_all_axes_at_rest(void)
     for (int k = 0; k < 30 * 20; k++)
         fl = husp_fusion_update(&f, bias, acc, mag, DT);
     HUSP_CHECK(fl & HUSP_FLAG_IMP_REST);
+    HuspFusionState st;
+    husp_fusion_get_state(&f, &st);
+    HUSP_CHECK(st.rest && st.n_rest > 0);
+    /* The public state's bias: the all-axis bias (plus the yaw-rate bias along the
+     * vertical, which decays at rest) */
     for (int i = 0; i < 3; i++)
-        HUSP_CHECK_NEAR(f.imp.bias[i], bias[i], 2e-4f);
+        HUSP_CHECK_NEAR(st.gyro_bias[i], bias[i], 3e-4f);
     float est[3];
     husp_fusion_get_euler(&f, est);
     /* tilt held by the accelerometer; yaw drifted over the 1.5 s before rest was detected
@@ -130,9 +134,9 @@ static void test_midstamp_measures_the_interval_end(void)
     husp_improved_default_params(&ip);
     ip.features = HUSP_IMP_EXACT | HUSP_IMP_MIDSTAMP;
     p.acc_var[0] = p.acc_var[1] = p.acc_var[2] = 1e-6f; /* the accelerometer decides */
+    p.improved = ip; /* through the public init */
     HuspFusion f;
-    husp_fusion_init(&f, &p);
-    husp_improved_init(&f.imp, &ip);
+    HUSP_CHECK(husp_fusion_init(&f, &p) == 0);
     const float e0[3] = {0.0f, 0.0f, 0.0f};
     husp_fusion_start_euler(&f, e0);
     const float w = 1.5f;
@@ -156,9 +160,9 @@ static void test_mag_gate_rejects_a_disturbed_field(void)
     HuspImprovedParams ip;
     husp_improved_default_params(&ip);
     ip.features |= HUSP_IMP_MAG_GATE;
+    p.improved = ip; /* through the public init */
     HuspFusion f;
-    husp_fusion_init(&f, &p);
-    husp_improved_init(&f.imp, &ip);
+    HUSP_CHECK(husp_fusion_init(&f, &p) == 0);
     const float e[3] = {0.0f, 0.0f, 0.5f};
     husp_fusion_start_euler(&f, e);
     float acc[3], mag[3];
@@ -181,9 +185,9 @@ static void test_bad_samples_stay_finite(void)
     HuspImprovedParams ip;
     husp_improved_default_params(&ip);
     ip.features = HUSP_IMP_ALL;
+    p.improved = ip; /* through the public init */
     HuspFusion f;
-    husp_fusion_init(&f, &p);
-    husp_improved_init(&f.imp, &ip);
+    HUSP_CHECK(husp_fusion_init(&f, &p) == 0);
     const float e[3] = {0.1f, 0.2f, 0.3f};
     float acc[3], mag[3];
     sensors(e, acc, mag);
@@ -198,7 +202,37 @@ static void test_bad_samples_stay_finite(void)
     float est[3];
     husp_fusion_get_euler(&f, est);
     HUSP_CHECK(isfinite(est[0]) && isfinite(est[1]) && isfinite(est[2]));
-    HUSP_CHECK(isfinite(f.imp.bias[0]) && isfinite(f.imp.bias[1]) && isfinite(f.imp.bias[2]));
+    HuspFusionState st;
+    husp_fusion_get_state(&f, &st);
+    HUSP_CHECK(isfinite(st.gyro_bias[0]) && isfinite(st.gyro_bias[1]) && isfinite(st.gyro_bias[2]));
+}
+
+/* The variant's parameters go through the public init and its check; by name as huspd's
+ * --improved and the calibration file set them; its flag bits have names. */
+static void test_params_through_the_public_init(void)
+{
+    HuspFusionParams p;
+    husp_fusion_variant_params(&p, HUSP_VARIANT_IMPROVED);
+    HUSP_CHECK(p.improved.features == HUSP_IMP_DEFAULT);
+    HUSP_CHECK(husp_fusion_params_check(&p) == NULL);
+    HUSP_CHECK(husp_improved_param_set(&p.improved, "rest_time", 3.0f) == 0 &&
+               p.improved.rest_time == 3.0f);
+    HUSP_CHECK(husp_improved_param_set(&p.improved, "features", 5.0f) == 0 &&
+               p.improved.features == 5u);
+    HUSP_CHECK(husp_improved_param_set(&p.improved, "features", 1e6f) == -1);
+    HUSP_CHECK(husp_improved_param_set(&p.improved, "no_such", 1.0f) == -1);
+    HUSP_CHECK(strcmp(husp_improved_param_name(0), "features") == 0);
+    HUSP_CHECK(husp_improved_param_name(18) == NULL && husp_improved_param_name(17) != NULL);
+    p.improved.rest_tau = -1.0f;
+    const char *bad = husp_fusion_params_check(&p);
+    HUSP_CHECK(bad && strcmp(bad, "improved.rest_tau") == 0);
+    HuspFusion f;
+    HUSP_CHECK(husp_fusion_init(&f, &p) == -1);
+    p.variant = HUSP_VARIANT_PAPER; /* the paper's filter does not read them */
+    HUSP_CHECK(husp_fusion_params_check(&p) == NULL);
+    HUSP_CHECK(strcmp(husp_fusion_flag_name(16), "IMP_REST") == 0);
+    HUSP_CHECK(strcmp(husp_fusion_flag_name(17), "IMP_MAG_DISTURBED") == 0);
+    HUSP_CHECK(husp_fusion_flag_name(12) == NULL && husp_fusion_flag_name(18) == NULL);
 }
 
 int main(void)
@@ -209,5 +243,6 @@ int main(void)
     HUSP_RUN(test_midstamp_measures_the_interval_end);
     HUSP_RUN(test_mag_gate_rejects_a_disturbed_field);
     HUSP_RUN(test_bad_samples_stay_finite);
+    HUSP_RUN(test_params_through_the_public_init);
     return husp_test_report();
 }
