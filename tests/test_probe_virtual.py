@@ -104,6 +104,7 @@ def test_end_to_end_attitude_through_a_pty(stream_file, capsys):
     assert hellos[0].protocol_version == wire.PROTOCOL_VERSION
     assert hellos[0].sample_rate_hz == 30.0
     assert hellos[0].capabilities & wire.Capability.EMULATOR
+    assert hellos[0].capabilities & wire.Capability.GYRO_BIAS3  # 3-axis bias in ATTITUDE
     att = [m for m in msgs if isinstance(m, wire.Attitude)]
     assert len(att) > 100
     seqs = [m.seq for m in msgs]

@@ -157,3 +157,18 @@ def test_c_and_python_decoders_agree_on_random_damage(tmp_path):
         path.write_bytes(bytes(stream))
         out = subprocess.run([str(dump), str(path)], capture_output=True, text=True, check=True)
         assert out.stdout.splitlines() == _python_dump(bytes(stream)), f"stream {k}"
+
+
+def test_attitude_yaw_rate_bias_from_the_three_axis_bias():
+    """GYRO_BIAS3: gyro_bias is the whole bias in the probe frame; the bias about the vertical
+    is x · gyro_bias (x the down vector), and an older probe's [0, 0, b] gives b when level."""
+    import math
+
+    assert math.isclose(w.Attitude(gyro_bias=(0.0, 0.0, 0.01)).yaw_rate_bias(), 0.01)
+    roll, pitch, b = 0.3, -0.2, 0.004
+    x = (-math.sin(pitch), math.sin(roll) * math.cos(pitch), math.cos(roll) * math.cos(pitch))
+    a = w.Attitude(
+        roll=roll, pitch=pitch, gyro_bias=tuple(0.002 * (i + 1) + b * x[i] for i in range(3))
+    )
+    extra = sum(0.002 * (i + 1) * x[i] for i in range(3))
+    assert math.isclose(a.yaw_rate_bias(), b + extra, rel_tol=1e-9)

@@ -7,7 +7,7 @@ add_library(husp_calib STATIC
   husp_acc_poses.c
   husp_mag_fit.c)
 target_include_directories(husp_calib PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(husp_calib PUBLIC husp_drivers m)
+target_link_libraries(husp_calib PUBLIC husp_drivers husp_fusion m)
 
 add_executable(huspcal huspcal.c huspcal_procedure.c)
 target_link_libraries(huspcal husp_calib husp_drivers)
@@ -60,3 +60,8 @@ set_tests_properties(calib_huspcal_check_file PROPERTIES FIXTURES_REQUIRED "hc_c
 set_tests_properties(calib_huspcal_check_foreign PROPERTIES FIXTURES_REQUIRED hc_streams
   PASS_REGULAR_EXPRESSION "good.csv refused: ")
 set_tests_properties(calib_huspcal_help PROPERTIES PASS_REGULAR_EXPRESSION "SYNOPSIS.*EXIT STATUS")
+# A bad --improved parameter is refused with its name, before anything is measured.
+add_test(NAME calib_huspcal_bad_improved COMMAND huspcal --emulator --stream none.csv
+         --improved rest_time=fast)
+set_tests_properties(calib_huspcal_bad_improved PROPERTIES PASS_REGULAR_EXPRESSION
+  "bad --improved 'rest_time=fast': improved parameter rest_time: 'fast' is not a number")

@@ -23,8 +23,9 @@
 #include "drivers/husp_mpu9150.h"
 
 #define HUSP_CALIB_MAGIC "HUSP-CALIBRATION"
-/* Version 2 added imu_settings (the chip settings the calibration was made with); version
- * 1 files are still read, their settings unknown (imu_known 0). */
+/* Version 2 added imu_settings (the chip settings the calibration was made with) and the
+ * optional filter_improved; version 1 files are still read, their settings unknown
+ * (imu_known 0). */
 #define HUSP_CALIB_FORMAT_VERSION 2
 #define HUSP_CALIB_OLDEST_VERSION 1
 #define HUSP_CALIB_DEFAULT_PATH "/etc/husp/calibration.txt" /* huspcal writes, huspd reads */
@@ -56,6 +57,8 @@ typedef struct HuspCalibration {
     float temp_c;           /* die temperature during the rest phase */
     HuspImuSettings imu;    /* chip settings the calibration was made with (imu_known) */
     uint32_t imu_known;     /* 0: a version-1 file, settings not recorded */
+    char improved[160];     /* the improved filter's parameters for this probe, "name=value
+                               ..." (husp_improved_params_parse); "" for its defaults */
 } HuspCalibration;
 
 /* Identity calibration (no correction, variances 0, parts 0, id "unknown"). */

@@ -17,6 +17,7 @@
 #include "drivers/husp_motion_stream.h"
 #include "drivers/husp_mpu9150.h"
 #include "drivers/husp_mpu9150_emu.h"
+#include "fusion/husp_improved_params.h"
 
 #define DEFAULT_OUT HUSP_CALIB_DEFAULT_PATH
 
@@ -67,6 +68,9 @@ static const char usage_text[] =
     "                        row-major (default 1,0,0,0,-1,0,0,0,-1: 180 deg about x)\n"
     "    --check FILE        only load FILE and print what it holds, or why it is refused\n"
     "                        (exit 0 valid, 1 refused)\n"
+    "    --improved NAME=VALUE[,...]  the improved filter's parameters for this probe,\n"
+    "                        recorded in the file (filter_improved) for huspd; repeatable;\n"
+    "                        'none' clears them (default: kept from the previous file)\n"
     "    --quiet             print only the result or the error\n"
     "    --help              this text\n"
     "\n"
@@ -159,6 +163,8 @@ static int check_file(const char *path)
            (unsigned)c.format_version, c.probe_id, c.date, (c.parts & HUSP_CAL_GYRO) ? " gyro" : "",
            (c.parts & HUSP_CAL_ACC) ? " acc" : "", (c.parts & HUSP_CAL_MAG) ? " mag" : "");
     char what[80];
+    if (c.improved[0])
+        printf("  improved filter: %s\n", c.improved);
     printf("  chip settings: %s\n", c.imu_known ? husp_imu_settings_describe(&c.imu, what, sizeof what)
                                                : "not recorded (format 1)");
     if (c.parts & HUSP_CAL_GYRO)
@@ -217,12 +223,14 @@ int main(int argc, char **argv)
                *probe_id = NULL;
     bool use_emu = false, quiet = false;
     double rate = 30.0, v;
+    char improved[sizeof(((HuspCalibration *)0)->improved)] = "";
+    bool improved_given = false;
     HuspCalProcedure proc;
     huspcal_default_procedure(&proc);
     HuspMpu9150Config dcfg;
     husp_mpu9150_default_config(&dcfg);
     enum { O_BUS = 256, O_ADDR, O_EMU, O_STREAM, O_OUT, O_ID, O_STEPS, O_RATE, O_REST, O_POSE,
-           O_RMIN, O_RMAX, O_COV, O_RES, O_MOUNT, O_QUIET, O_HELP, O_CHECK };
+           O_RMIN, O_RMAX, O_COV, O_RES, O_MOUNT, O_QUIET, O_HELP, O_CHECK, O_IMPROVED };
     static const struct option opts[] = {
         {"bus", required_argument, 0, O_BUS},       {"address", required_argument, 0, O_ADDR},
         {"emulator", no_argument, 0, O_EMU},        {"stream", required_argument, 0, O_STREAM},
@@ -232,6 +240,7 @@ int main(int argc, char **argv)
         {"rotate-min-s", required_argument, 0, O_RMIN}, {"rotate-max-s", required_argument, 0, O_RMAX},
         {"min-coverage", required_argument, 0, O_COV}, {"max-residual", required_argument, 0, O_RES},
         {"mount", required_argument, 0, O_MOUNT},   {"quiet", no_argument, 0, O_QUIET},
+        {"improved", required_argument, 0, O_IMPROVED},
         {"help", no_argument, 0, O_HELP},           {"check", required_argument, 0, O_CHECK},
         {0, 0, 0, 0}};
     int c;
@@ -282,6 +291,27 @@ int main(int argc, char **argv)
             break;
         }
         case O_QUIET: quiet = true; break;
+        case O_IMPROVED: {
+            const size_t used = strlen(improved);
+            if (strcmp(optarg, "none") == 0) {
+                improved_given = true;
+                improved[0] = '\0';
+                break;
+            }
+            HuspImprovedParams scratch;
+            husp_improved_default_params(&scratch);
+            char why[160];
+            if (husp_improved_params_parse(&scratch, optarg, why, sizeof why) != 0) {
+                fprintf(stderr, "huspcal: bad --improved '%s': %s\nTry 'huspcal --help'.\n",
+                        optarg, why);
+                return 2;
+            }
+            if (used + strlen(optarg) + 2 > sizeof improved)
+                return usage_error("--improved '%s': too many parameters in all", optarg);
+            snprintf(improved + used, sizeof improved - used, "%s%s", used ? " " : "", optarg);
+            improved_given = true;
+            break;
+        }
         case O_CHECK: return check_file(optarg);
         case O_HELP:
         case 'h': fputs(usage_text, stdout); return 0;
@@ -391,6 +421,8 @@ int main(int argc, char **argv)
     struct tm tm;
     gmtime_r(&now, &tm);
     strftime(cal.date, sizeof cal.date, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    if (improved_given)
+        memcpy(cal.improved, improved, sizeof cal.improved);
     /* Create the file's directory if it is missing (one level, e.g. /etc/husp). */
     char dir[4096];
     snprintf(dir, sizeof dir, "%s", out_path);

@@ -1,8 +1,11 @@
 /* The IMPROVED variant's parameters: defaults, check, set by name (husp_improved_params.h). */
 #include "fusion/husp_improved_params.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define DEG 0.0174532925199433f
@@ -125,3 +128,47 @@ const char *husp_improved_params_check(const HuspImprovedParams *p)
 }
 
 size_t husp_improved_sizeof_params(void) { return sizeof(HuspImprovedParams); }
+
+int husp_improved_params_parse(HuspImprovedParams *p, const char *text, char *err, size_t nerr)
+{
+    if (!p || !text)
+        return -1;
+    const char *q = text;
+    for (;;) {
+        while (*q == ' ' || *q == ',' || *q == '\t')
+            q++;
+        if (!*q)
+            return 0;
+        const char *item = q;
+        size_t len = strcspn(q, " ,\t");
+        q += len;
+        char buf[64];
+        if (len >= sizeof buf) {
+            snprintf(err, nerr, "improved parameter '%.20s...' too long", item);
+            return -1;
+        }
+        memcpy(buf, item, len);
+        buf[len] = '\0';
+        char *eq = strchr(buf, '=');
+        if (!eq) {
+            snprintf(err, nerr, "improved parameter '%s': expected NAME=VALUE", buf);
+            return -1;
+        }
+        *eq = '\0';
+        char *end;
+        errno = 0;
+        const float v = strtof(eq + 1, &end);
+        if (end == eq + 1 || *end || errno == ERANGE) {
+            snprintf(err, nerr, "improved parameter %s: '%s' is not a number", buf, eq + 1);
+            return -1;
+        }
+        if (husp_improved_param_set(p, buf, v) != 0) {
+            snprintf(err, nerr,
+                     husp_improved_param_name(0) && strcmp(buf, "features") == 0
+                         ? "improved parameter features: '%s' is not a set of HUSP_IMP_* bits"
+                         : "unknown improved parameter '%s'",
+                     strcmp(buf, "features") == 0 ? eq + 1 : buf);
+            return -1;
+        }
+    }
+}

@@ -95,6 +95,10 @@ const char *husp_improved_params_check(const HuspImprovedParams *p);
 /* Set one parameter by its field name ("rest_time", "features", ...): 0, or -1 for an
  * unknown name (for huspd's --improved NAME=VALUE and the calibration file). */
 int husp_improved_param_set(HuspImprovedParams *p, const char *name, float value);
+/* Parse "name=value name=value ..." (separated by spaces or commas; features may be given
+ * in hex, 0x1e7) into p, in order. 0, or -1 with a message in err naming the item (p then
+ * partly changed: parse into a copy to keep it). An empty text changes nothing. */
+int husp_improved_params_parse(HuspImprovedParams *p, const char *text, char *err, size_t nerr);
 /* Name of parameter k (0, 1, ...; "features" first), NULL past the last. */
 const char *husp_improved_param_name(unsigned k);
 size_t husp_improved_sizeof_params(void);

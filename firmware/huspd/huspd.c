@@ -54,7 +54,7 @@ static void send_hello(Huspd *d)
     h->protocol_version = HUSP_WIRE_PROTOCOL_VERSION;
     h->sample_rate_hz = (float)d->opt.rate_hz;
     h->capabilities = HUSP_CAP_ATTITUDE | HUSP_CAP_RAW_SAMPLE | HUSP_CAP_CALIBRATION |
-                      HUSP_CAP_COMMANDS;
+                      HUSP_CAP_COMMANDS | HUSP_CAP_GYRO_BIAS3;
     if (d->dev.mag_present || !d->dev_ready)
         h->capabilities |= HUSP_CAP_MAGNETOMETER;
     if (d->opt.emulator)
@@ -132,6 +132,26 @@ static void init_filter(Huspd *d)
             if (d->cal.mag_var[i] > 0.0f)
                 d->fparams.mag_var[i] = d->cal.mag_var[i];
         }
+    }
+    /* The improved variant's parameters: defaults, then the probe's calibration file, then
+     * the command line (both checked when read: a bad one never gets here). */
+    char why[160];
+    if (d->calibrated && d->cal.improved[0] &&
+        husp_improved_params_parse(&d->fparams.improved, d->cal.improved, why, sizeof why) != 0)
+        HLOG_E("calibration: filter_improved: %s", why);
+    if (d->opt.improved[0] &&
+        husp_improved_params_parse(&d->fparams.improved, d->opt.improved, why, sizeof why) != 0)
+        HLOG_E("--improved: %s", why);
+    if (d->fparams.variant == HUSP_VARIANT_IMPROVED && (d->cal.improved[0] || d->opt.improved[0]))
+        HLOG_I("filter: improved variant, features 0x%x%s%s%s%s", (unsigned)d->fparams.improved.features,
+               d->calibrated && d->cal.improved[0] ? "; from the calibration: " : "",
+               d->calibrated ? d->cal.improved : "", d->opt.improved[0] ? "; from the options: " : "",
+               d->opt.improved);
+    const char *bad = husp_fusion_params_check(&d->fparams);
+    if (bad) { /* cannot happen with checked inputs; say so rather than run a dead filter */
+        HLOG_E("filter parameters: %s is not valid: using the variant's defaults", bad);
+        husp_fusion_variant_params(&d->fparams, d->opt.variant);
+        husp_fusion_params_for_imu(&d->fparams, &d->dev_cfg.imu);
     }
     husp_fusion_init(&d->fusion, &d->fparams);
     d->have_last_sample = false;
@@ -573,8 +593,8 @@ void huspd_tick(Huspd *d, int64_t now_ns)
             a->roll = fs.euler[0];
             a->pitch = fs.euler[1];
             a->yaw = fs.euler[2];
-            /* The dual EKF estimates one bias, on the yaw rate (Heading EKF). */
-            a->gyro_bias[2] = fs.bias;
+            /* The whole gyro bias in the probe frame (HELLO's GYRO_BIAS3 says so). */
+            memcpy(a->gyro_bias, fs.gyro_bias, sizeof a->gyro_bias);
             a->status = flags;
             a->fusion_flags = ff;
             send_msg(d, &m);

@@ -80,6 +80,9 @@ void huspd_print_help(FILE *out)
 "    --mode attitude|raw|both  frames sent each tick (default attitude); raw sends the\n"
 "                         uncalibrated driver samples, for recording and desktop calibration\n"
 "    --variant paper|improved  dual-EKF variant (default improved; paper = the published filter)\n"
+"    --improved NAME=VALUE[,NAME=VALUE]  an improved-variant parameter (repeatable), e.g.\n"
+"                         rest_time=3 or features=0x1e7 (docs/fusion.md lists them); over\n"
+"                         the calibration file's filter_improved, over the defaults\n"
 "    --hello-interval S   seconds between HELLO frames (default 5; 0: only at start)\n"
 "    --status-interval S  seconds between STATUS frames (default 1)\n"
 "    --duration S         stop after S seconds (default: run until SIGTERM/SIGINT)\n"
@@ -175,7 +178,7 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
 {
     enum { O_BUS = 256, O_EMU, O_STREAM, O_STREAM_END, O_FAULT, O_ADDR, O_OUTPUT, O_PTY,
            O_PTY_LINK, O_BAUD, O_RATE, O_MODE, O_VARIANT, O_HELLO, O_STATUS, O_DURATION,
-           O_SERIAL, O_CALIB, O_STRICT, O_NOCALIB, O_LOGLEVEL, O_SYSLOG, O_PRIO };
+           O_SERIAL, O_CALIB, O_STRICT, O_NOCALIB, O_LOGLEVEL, O_SYSLOG, O_PRIO, O_IMPROVED };
     static const struct option longopts[] = {
         {"bus", required_argument, 0, O_BUS},       {"emulator", no_argument, 0, O_EMU},
         {"stream", required_argument, 0, O_STREAM}, {"stream-end", required_argument, 0, O_STREAM_END},
@@ -183,7 +186,7 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
         {"output", required_argument, 0, O_OUTPUT}, {"pty", no_argument, 0, O_PTY},
         {"pty-link", required_argument, 0, O_PTY_LINK}, {"baud", required_argument, 0, O_BAUD},
         {"rate", required_argument, 0, O_RATE},     {"mode", required_argument, 0, O_MODE},
-        {"variant", required_argument, 0, O_VARIANT},
+        {"variant", required_argument, 0, O_VARIANT}, {"improved", required_argument, 0, O_IMPROVED},
         {"hello-interval", required_argument, 0, O_HELLO},
         {"status-interval", required_argument, 0, O_STATUS},
         {"duration", required_argument, 0, O_DURATION}, {"serial", required_argument, 0, O_SERIAL},
@@ -240,6 +243,22 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
             else if (strcmp(optarg, "improved") == 0) o->variant = HUSP_VARIANT_IMPROVED;
             else goto bad;
             break;
+        case O_IMPROVED: {
+            HuspImprovedParams scratch;
+            husp_improved_default_params(&scratch);
+            char why[160];
+            const size_t used = strlen(o->improved);
+            if (husp_improved_params_parse(&scratch, optarg, why, sizeof why) != 0) {
+                fprintf(err, "huspd: --improved %s: %s (huspd --help)\n", optarg, why);
+                return -1;
+            }
+            if (used + strlen(optarg) + 2 > sizeof o->improved) {
+                fprintf(err, "huspd: too many --improved parameters\n");
+                return -1;
+            }
+            snprintf(o->improved + used, sizeof o->improved - used, "%s%s", used ? " " : "", optarg);
+            break;
+        }
         case O_HELLO:
             if (!parse_double(optarg, 0.0, 86400.0, &o->hello_interval_s)) goto bad;
             break;

@@ -40,6 +40,7 @@ typedef struct HuspdOptions {
     bool use_syslog;        /* --syslog */
     double duration_s;      /* --duration (0: run until a signal) */
     int variant;            /* --variant paper|improved */
+    char improved[256];     /* --improved NAME=VALUE (repeatable), "name=value ..." */
     uint8_t address;        /* --address 0x68|0x69 */
     int priority;           /* --priority N: SCHED_FIFO priority (0: normal scheduling) */
     HuspdFaultSpec faults[HUSPD_MAX_FAULTS];

@@ -58,6 +58,8 @@ enum {
     HUSP_CAP_CALIBRATION = 1u << 3,
     HUSP_CAP_COMMANDS = 1u << 4,
     HUSP_CAP_EMULATOR = 1u << 5,
+    HUSP_CAP_GYRO_BIAS3 = 1u << 6, /* ATTITUDE gyro_bias is the filter's whole gyro bias in
+                                      the probe frame (without it: [2] the yaw-rate bias) */
 };
 
 /* Output modes (HELLO.mode, COMMAND SET_MODE argument). */
@@ -91,7 +93,8 @@ typedef struct HuspWireHello {
 typedef struct HuspWireAttitude {
     uint64_t t_us;         /* probe monotonic clock, microseconds */
     float roll, pitch, yaw; /* rad, Euler Z-Y-X, NED earth frame, probe body frame */
-    float gyro_bias[3];    /* rad/s, the filter's estimate (0 where it estimates none) */
+    float gyro_bias[3];    /* rad/s, the filter's estimate, probe frame (HUSP_CAP_GYRO_BIAS3;
+                              an older probe: [2] the yaw-rate bias, [0], [1] 0) */
     uint32_t status;       /* HUSP_ST_* */
     uint32_t fusion_flags; /* as returned by husp_fusion_update() */
 } HuspWireAttitude;

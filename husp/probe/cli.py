@@ -158,7 +158,7 @@ def _record(args: argparse.Namespace) -> int:
                     else:
                         ang = (math.degrees(a) for a in (m.roll, m.pitch, m.yaw))
                         f.write(f"{t:.6f}," + ",".join(f"{a:.4f}" for a in ang))
-                        f.write(f",{m.gyro_bias[2]:.7g},{m.status},{m.fusion_flags},{m.seq}\n")
+                        f.write(f",{m.yaw_rate_bias():.7g},{m.status},{m.fusion_flags},{m.seq}\n")
                     rows += 1
         except KeyboardInterrupt:
             pass

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import binascii
 import enum
+import math
 import struct
 from dataclasses import asdict, dataclass, field, fields
 from typing import ClassVar
@@ -54,6 +55,7 @@ class Capability(enum.IntFlag):
     CALIBRATION = 1 << 3
     COMMANDS = 1 << 4
     EMULATOR = 1 << 5
+    GYRO_BIAS3 = 1 << 6  # ATTITUDE gyro_bias: the whole gyro bias, probe frame
 
 
 class Mode(enum.IntEnum):
@@ -220,9 +222,17 @@ class Attitude(Message):
     roll: float = 0.0  # rad
     pitch: float = 0.0
     yaw: float = 0.0
-    gyro_bias: V3 = (0.0, 0.0, 0.0)  # rad/s
+    gyro_bias: V3 = (0.0, 0.0, 0.0)  # rad/s (docs/wire-protocol.md: GYRO_BIAS3)
     status: int = 0
     fusion_flags: int = 0
+
+    def yaw_rate_bias(self) -> float:
+        """The bias of the rate about the vertical, rad/s: x · gyro_bias with x the down
+        vector in the probe frame. From a probe without GYRO_BIAS3 (gyro_bias = [0, 0, b])
+        this is b · cos(roll) cos(pitch), b itself when level."""
+        cp = math.cos(self.pitch)
+        x = (-math.sin(self.pitch), math.sin(self.roll) * cp, math.cos(self.roll) * cp)
+        return sum(a * b for a, b in zip(x, self.gyro_bias, strict=True))
 
 
 @dataclass

@@ -133,6 +133,17 @@ static void test_version_1_and_settings(void)
     snprintf(crc, 32, "crc32 = 0x%08x\n", (unsigned)husp_crc32(text, (size_t)(crc - text)));
     HUSP_CHECK(husp_calib_parse(text, strlen(text), &b, err, sizeof err) == -1);
     HUSP_CHECK(strstr(err, "gyro_fs out of range") != NULL);
+    /* The improved filter's parameters: optional, round-tripped, checked. */
+    sample_cal(&a);
+    snprintf(a.improved, sizeof a.improved, "rest_time=3 features=0x1e7");
+    n = husp_calib_format(&a, text, sizeof text);
+    HUSP_CHECK(strstr(text, "filter_improved = rest_time=3 features=0x1e7\n") != NULL);
+    HUSP_CHECK(husp_calib_parse(text, (size_t)n, &b, err, sizeof err) == 0);
+    HUSP_CHECK(strcmp(b.improved, a.improved) == 0);
+    snprintf(a.improved, sizeof a.improved, "rest_time=3 no_such=1");
+    n = husp_calib_format(&a, text, sizeof text);
+    HUSP_CHECK(husp_calib_parse(text, (size_t)n, &b, err, sizeof err) == -1);
+    HUSP_CHECK(strstr(err, "filter_improved: unknown improved parameter 'no_such'") != NULL);
 }
 
 /* Load must fail, mention `what`, and leave the previous calibration untouched. */

@@ -547,6 +547,69 @@ static void test_calibration_settings_are_checked(void)
     unlink(settings_opt.calib_path);
 }
 
+/* The improved filter's parameters from the calibration file and --improved (the options
+ * win); the whole three-axis gyro bias in ATTITUDE, announced by HELLO's GYRO_BIAS3. */
+static void test_improved_params_and_the_three_axis_bias(void)
+{
+    const float bias[3] = {0.01f, -0.02f, 0.005f};
+    FILE *f = fopen(STREAM, "w");
+    fprintf(f, "t_s,gx,gy,gz,ax,ay,az,mx,my,mz,roll_deg,pitch_deg,yaw_deg\n");
+    for (int k = 0; k <= 6 * 200; k++) /* level, north, still: the gyro reads its bias */
+        fprintf(f, "%.4f,%.5f,%.5f,%.5f,0,0,-9.80665,%.5f,0,%.5f,0,0,0\n", (double)k / 200.0,
+                (double)bias[0], (double)bias[1], (double)bias[2], (double)ref_field[0],
+                (double)ref_field[2]);
+    fclose(f);
+    HuspImuSettings imu;
+    husp_imu_settings_default(&imu);
+    husp_imu_settings_for_rate(&imu, 30.0f);
+    HuspCalibration cal;
+    husp_calib_identity(&cal);
+    cal.imu = imu;
+    cal.imu_known = 1;
+    snprintf(cal.improved, sizeof cal.improved, "rest_time=1 bias_tau=0.5 heading_sd=0.1");
+    char err[256];
+    HUSP_CHECK(husp_calib_save("test_calib_improved.txt", &cal, err, sizeof err) == 0);
+    HuspdOptions o;
+    base_options(&o);
+    o.duration_s = 5.0;
+    o.calib_path = "test_calib_improved.txt";
+    char *argv[] = {"huspd", "--emulator", "--improved", "heading_sd=0.05,rest_tau=0.4",
+                    "--improved", "gyro_sd_min=0.003"};
+    FILE *null = fopen("/dev/null", "w");
+    HUSP_CHECK(huspd_options_parse(&o, 6, argv, null, null) == 0);
+    HUSP_CHECK(strcmp(o.improved, "heading_sd=0.05,rest_tau=0.4 gyro_sd_min=0.003") == 0);
+    FakeClock clk = {.now = 0, .late_at = -1};
+    HUSP_CHECK(run(&o, &clk) == HUSPD_EXIT_OK);
+    const HuspImprovedParams *ip = &dut.fusion.params.improved;
+    HUSP_CHECK(ip->rest_time == 1.0f && ip->bias_tau == 0.5f); /* the file */
+    HUSP_CHECK(ip->heading_sd == 0.05f && ip->rest_tau == 0.4f && ip->gyro_sd_min == 0.003f);
+    int hello_bias3 = 0;
+    const HuspWireAttitude *last = NULL;
+    for (int i = 0; i < frames.n; i++) {
+        if (frames.msgs[i].type == HUSP_MSG_HELLO)
+            hello_bias3 = (frames.msgs[i].u.hello.capabilities & HUSP_CAP_GYRO_BIAS3) != 0;
+        if (frames.msgs[i].type == HUSP_MSG_ATTITUDE)
+            last = &frames.msgs[i].u.attitude;
+    }
+    HUSP_CHECK(hello_bias3 && last != NULL);
+    if (last) {
+        printf("ATTITUDE gyro_bias (%.5f, %.5f, %.5f) rad/s, true (%.5f, %.5f, %.5f)\n",
+               (double)last->gyro_bias[0], (double)last->gyro_bias[1], (double)last->gyro_bias[2],
+               (double)bias[0], (double)bias[1], (double)bias[2]);
+        HUSP_CHECK(last->fusion_flags & HUSP_FLAG_IMP_REST);
+        for (int i = 0; i < 3; i++)
+            HUSP_CHECK_NEAR(last->gyro_bias[i], bias[i], 1e-3);
+    }
+    /* A bad parameter is a usage error naming it. */
+    char *bad[] = {"huspd", "--emulator", "--improved", "rest_time=fast"};
+    HuspdOptions ob;
+    huspd_options_default(&ob);
+    HUSP_CHECK(huspd_options_parse(&ob, 4, bad, null, null) == -1);
+    fclose(null);
+    unlink("test_calib_improved.txt");
+    write_stream(3.5);
+}
+
 /* A 300 deg/s twist, within the chip's +-1000 deg/s, is fused: no GYRO_INVALID and the yaw
  * follows (the filter used to treat anything above 247.5 deg/s as saturated). */
 static void test_fast_twist_is_fused(void)
@@ -591,6 +654,7 @@ int main(void)
     HUSP_RUN(test_calibration_cases);
     HUSP_RUN(test_calibration_settings_are_checked);
     HUSP_RUN(test_fast_twist_is_fused);
+    HUSP_RUN(test_improved_params_and_the_three_axis_bias);
     HUSP_RUN(test_sighup_with_a_bad_file_keeps_the_calibration);
     HUSP_RUN(test_raw_mode_and_stream_end);
     unlink(STREAM);
