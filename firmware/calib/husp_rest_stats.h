@@ -6,10 +6,7 @@
 
 #include <stdint.h>
 
-typedef struct HuspRunningStat {
-    uint32_t n;
-    double mean[3], m2[3];
-} HuspRunningStat;
+#include "fusion/husp_running_stat.h" /* the one mean/variance, shared with the filter */
 
 typedef struct HuspRestStats {
     HuspRunningStat gyr, acc, mag, temp;
@@ -19,9 +16,5 @@ void husp_rest_init(HuspRestStats *r);
 /* mag may be NULL (no new magnetometer sample this time). */
 void husp_rest_add(HuspRestStats *r, const float gyr[3], const float acc[3], const float mag[3],
                    float temp_c);
-void husp_stat_add(HuspRunningStat *s, const float v[3]);
-void husp_stat_mean(const HuspRunningStat *s, float mean[3]);
-/* Unbiased sample variance (n - 1); 0 with fewer than two samples. */
-void husp_stat_var(const HuspRunningStat *s, float var[3]);
 
 #endif

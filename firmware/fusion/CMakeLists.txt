@@ -11,6 +11,7 @@ set(HUSP_FUSION_SOURCES
   husp_improved.c
   husp_improved_params.c
   husp_fusion_imu.c
+  husp_running_stat.c
 )
 option(HUSP_BUILD_SHARED "build libhusp_fusion.so for the Python binding" ON)
 

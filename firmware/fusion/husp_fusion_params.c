@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "fusion/husp_fusion_imu.h"
+#include "fusion/husp_running_stat.h"
 
 #define DEG 0.0174532925199433f
 
@@ -59,20 +60,16 @@ int husp_fusion_noise_from_rest(HuspFusionParams *p, size_t n, const float *gyr,
     for (int s = 0; s < 3; s++) {
         if (!src[s])
             continue;
-        for (int a = 0; a < 3; a++) {
-            /* Two passes (mean, then squared deviations) keep float precision. */
-            float mean = 0.0f, ss = 0.0f;
-            for (size_t k = 0; k < n; k++)
-                mean += src[s][3 * k + a];
-            mean /= (float)n;
-            for (size_t k = 0; k < n; k++) {
-                const float d = src[s][3 * k + a] - mean;
-                ss += d * d;
-            }
-            var[s][a] = ss / (float)(n - 1);
+        /* The calibration's own estimator (husp_running_stat.h): same samples, same
+         * variances, whether huspcal or a binding computes them. */
+        HuspRunningStat st;
+        husp_stat_init(&st);
+        for (size_t k = 0; k < n; k++)
+            husp_stat_add(&st, &src[s][3 * k]);
+        husp_stat_var(&st, var[s]);
+        for (int a = 0; a < 3; a++)
             if (!isfinite(var[s][a]))
                 return -1;
-        }
     }
     float *dst[3] = {p->gyro_var, p->acc_var, p->mag_var};
     for (int s = 0; s < 3; s++)

@@ -4,6 +4,7 @@
 #include "calib/husp_acc_poses.h"
 #include "calib/husp_calib.h"
 #include "calib/husp_rest_stats.h"
+#include "fusion/husp_fusion.h"
 #include "calib_synth.h"
 #include "tests/husp_test.h"
 
@@ -77,6 +78,32 @@ static void test_rest_stats(void)
     for (int i = 0; i < 3; i++) HUSP_CHECK_NEAR(var[i], sm * sm, 0.15f * sm * sm);
 }
 
+/* One rest-variance implementation: the calibration's rest statistics and the filter's
+ * husp_fusion_noise_from_rest give the same floats for the same samples. */
+static void test_rest_variance_shared_with_the_filter(void)
+{
+    enum { N = 900 };
+    static float g[N][3], a[N][3];
+    synth_seed(8);
+    HuspRestStats r;
+    husp_rest_init(&r);
+    for (int n = 0; n < N; n++) {
+        for (int i = 0; i < 3; i++) {
+            g[n][i] = 0.01f + 0.002f * synth_gauss();
+            a[n][i] = (i == 2 ? -G : 0.0f) + 0.01f * synth_gauss();
+        }
+        husp_rest_add(&r, g[n], a[n], NULL, 30.0f);
+    }
+    float gv[3], av[3];
+    husp_stat_var(&r.gyr, gv);
+    husp_stat_var(&r.acc, av);
+    HuspFusionParams p;
+    husp_fusion_default_params(&p);
+    HUSP_CHECK(husp_fusion_noise_from_rest(&p, N, &g[0][0], &a[0][0], NULL) == 0);
+    HUSP_CHECK(memcmp(p.gyro_var, gv, sizeof gv) == 0);
+    HUSP_CHECK(memcmp(p.acc_var, av, sizeof av) == 0);
+}
+
 static void test_apply(void)
 {
     HuspCalibration c;
@@ -115,6 +142,7 @@ int main(void)
 {
     HUSP_RUN(test_six_poses);
     HUSP_RUN(test_rest_stats);
+    HUSP_RUN(test_rest_variance_shared_with_the_filter);
     HUSP_RUN(test_apply);
     return husp_test_report();
 }
