@@ -82,6 +82,69 @@ def count_arm(exe: Path, args: list[str]) -> int:
     return count + 1  # the very first line has no newline before it
 
 
+def profile_arm(exe: Path, args: list[str]) -> dict[str, int]:
+    """Executed ARM instructions of `exe args` per function (the symbol qemu prints at the
+    end of each Trace line)."""
+    qemu = subprocess.Popen(
+        ["qemu-arm", "-cpu", "arm926,vfp=off", "-singlestep", "-d", "nochain,exec", str(exe)]
+        + args,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
+    counts: dict[bytes, int] = {}
+    assert qemu.stderr is not None
+    for line in qemu.stderr:
+        if line.startswith(b"Trace "):
+            name = line.rsplit(b"] ", 1)[-1].strip()
+            counts[name] = counts.get(name, 0) + 1
+    if qemu.wait() != 0:
+        raise RuntimeError(f"{exe} failed under qemu (exit {qemu.returncode})")
+    return {k.decode(errors="replace"): v for k, v in counts.items()}
+
+
+#: libgcc's soft-float helpers (ARM EABI names and the generic ones they call).
+_SOFT_FLOAT = re.compile(
+    r"^__(aeabi_|(add|sub|mul|div|neg)[sd]f3|fix|float|cmp[sd]f|"
+    r"(eq|ne|lt|le|gt|ge|unord)[sd]f2|extendsfdf2|truncdfsf2|clzsi2)"
+)
+#: glibc's libm (float trigonometry, square root and their kernels).
+_LIBM = re.compile(
+    r"^_*(ieee754_|kernel_|math_)?(sin|cos|sincos|tan|atan|atan2|asin|acos|sqrt|exp|log|pow|"
+    r"hypot|fabs|floor|fmin|fmax)f?(32)?(_|\.|$)"
+)
+
+
+def category(name: str) -> str:
+    if _SOFT_FLOAT.search(name):
+        return "soft-float helpers (libgcc)"
+    if _LIBM.search(name):
+        return "libm (trigonometry, sqrt)"
+    return "filter code (firmware/fusion)"
+
+
+def print_profile(exe: Path, variant: str, n: int, top: int = 18) -> None:
+    """Per-function instructions of one update of `variant` (N vs 2N, less the sample
+    generator's own functions), grouped into soft-float, libm and the filter's code."""
+
+    def per(v: str) -> dict[str, float]:
+        a, b = profile_arm(exe, [v, str(n)]), profile_arm(exe, [v, str(2 * n)])
+        return {k: (b.get(k, 0) - a.get(k, 0)) / n for k in set(a) | set(b)}
+
+    run, gen = per(variant), per("none")
+    own = {k: run.get(k, 0.0) - gen.get(k, 0.0) for k in set(run) | set(gen)}
+    own = {k: v for k, v in own.items() if abs(v) >= 0.5}
+    total = sum(own.values())
+    cats: dict[str, float] = {}
+    for k, v in own.items():
+        cats[category(k)] = cats.get(category(k), 0.0) + v
+    print(f"\nProfile of one {variant} update on ARMv5TE soft-float: {total:,.0f} instructions")
+    for c, v in sorted(cats.items(), key=lambda kv: -kv[1]):
+        print(f"  {c:<34} {v:>9,.0f}  {100 * v / total:5.1f} %")
+    print(f"  {'function':<34} {'per update':>9}  {'share':>6}  category")
+    for k, v in sorted(own.items(), key=lambda kv: -kv[1])[:top]:
+        print(f"  {k:<34} {v:>9,.0f}  {100 * v / total:5.1f} %  {category(k)}")
+
+
 def count_x86(exe: Path, args: list[str]) -> int:
     """Instructions (Ir) of `exe args` under callgrind."""
     out = subprocess.run(
@@ -117,6 +180,12 @@ def main(argv: list[str] | None = None) -> int:
         help="N: units (updates, frames) in the short run; the long run has 2N (200)",
     )
     ap.add_argument("--no-x86", action="store_true", help="skip the callgrind counts")
+    ap.add_argument(
+        "--profile",
+        action="store_true",
+        help="also print where each variant's ARM instructions go, per function and grouped "
+        "into soft-float helpers, libm and the filter's own code (qemu, 50 vs 100 updates)",
+    )
     ap.add_argument("--no-arm", action="store_true", help="skip the qemu counts")
     args = ap.parse_args(argv)
     n = args.updates
@@ -155,6 +224,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{tname:<26} {what:<30} {a:>12,} {b:>12,} {per[(tname, what)]:>10,.0f}")
 
     arm = [r for r in rows if r[0].startswith("ARM")]
+    if arm and args.profile:
+        exe = ARM_BUILD / "husp_variant_bench"
+        for variant in ("improved", "paper"):
+            print_profile(exe, variant, 50)
     if arm:
         tname = arm[0][0]
         frame = per[(tname, FRAME)]

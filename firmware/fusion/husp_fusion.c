@@ -51,7 +51,7 @@ static bool sample_ok(const float v[3], float range)
 /* A field reading must also have a direction: an all-zero vector is a dead sensor. */
 static bool vector_ok(const float v[3], float range)
 {
-    return sample_ok(v, range) && (v[0] != 0.0f || v[1] != 0.0f || v[2] != 0.0f);
+    return sample_ok(v, range) && husp_any_nonzero(v, 3);
 }
 
 /* Near pitch +-90 deg: cos(pitch) = sqrt(x2^2 + x3^2) below gimbal_cos (and always when
@@ -251,7 +251,8 @@ static bool state_finite(const HuspFusion *f)
         return false;
     /* A negative variance is as broken as a NaN. */
     return f->core.tilt.P[0] >= 0.0f && f->core.tilt.P[4] >= 0.0f && f->core.tilt.P[8] >= 0.0f &&
-           f->core.heading.P[0] >= 0.0f && f->core.heading.P[3] >= 0.0f && husp_vec3_norm(f->core.tilt.x) > 0.5f;
+           f->core.heading.P[0] >= 0.0f && f->core.heading.P[3] >= 0.0f &&
+           husp_vec3_dot(f->core.tilt.x, f->core.tilt.x) > 0.25f; /* |x| > 0.5, no sqrtf */
 }
 
 /* Last line of defence: inputs are checked, so this should never run; if it does, start

@@ -23,6 +23,22 @@ void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p)
         husp_improved_default_params(&s->p);
 }
 
+/* Rodrigues' coefficients of a turn by angle a (a2 = a^2): A = sin(a) / a and
+ * C = (1 - cos(a)) / a^2. Up to a = 0.5 rad (860 deg/s at 30 Hz) their series to a^6 is
+ * exact in float (the next terms are below 1e-8) and saves the soft-float sinf, cosf and
+ * sqrtf, which glibc computes in double. */
+static void rotation_coefficients(float a2, float *A, float *C)
+{
+    if (a2 < 0.25f) {
+        *A = 1.0f - a2 * (1.0f / 6.0f - a2 * (1.0f / 120.0f - a2 * (1.0f / 5040.0f)));
+        *C = 0.5f - a2 * (1.0f / 24.0f - a2 * (1.0f / 720.0f - a2 * (1.0f / 40320.0f)));
+    } else {
+        const float a = sqrtf(a2);
+        *A = sinf(a) / a;
+        *C = (1.0f - cosf(a)) / a2;
+    }
+}
+
 /* M = exp(-[w dt]x): how the probe-frame coordinates of a fixed n-frame vector change over
  * a step with constant body rate w (x' = x X w, integrated exactly; Rodrigues). */
 static void step_rotation(const float w[3], float dt, float M[9])
@@ -30,14 +46,7 @@ static void step_rotation(const float w[3], float dt, float M[9])
     const float tx = w[0] * dt, ty = w[1] * dt, tz = w[2] * dt;
     const float a2 = tx * tx + ty * ty + tz * tz;
     float A, C; /* M = I - A K + C K^2, K = [t]x */
-    if (a2 < 1e-6f) {
-        A = 1.0f - a2 / 6.0f;
-        C = 0.5f - a2 / 24.0f;
-    } else {
-        const float a = sqrtf(a2);
-        A = sinf(a) / a;
-        C = (1.0f - cosf(a)) / a2;
-    }
+    rotation_coefficients(a2, &A, &C);
     /* K^2 = t t^T - a2 I */
     M[0] = 1.0f + C * (tx * tx - a2);
     M[1] = A * tz + C * tx * ty;
@@ -52,11 +61,24 @@ static void step_rotation(const float w[3], float dt, float M[9])
 
 static float sq(float v) { return v * v; }
 
-/* f / rate_ref: an averaged sample's variance grows with the rate (fewer raw readings in
- * it), so the per-sample variances meant for rate_ref are scaled by it at rate f = 1/dt. */
-static float rate_scale(const HuspImprovedParams *p, float dt)
+/* The per-step coefficients that depend only on dt and the parameters, computed again only
+ * when dt changes (at a steady rate: once), which saves five soft-float divisions a step:
+ * the rest, bias and ACC_LPF low-pass gains k = dt / (tau + dt), and rate_scale, the
+ * f / rate_ref by which the per-sample variances meant for rate_ref are scaled at rate
+ * f = 1/dt (an averaged sample's variance grows with the rate: fewer raw readings in it). */
+static const HuspImprovedStepCoef *step_coef(HuspImproved *s, float dt)
 {
-    return p->rate_ref > 0.0f ? 1.0f / (p->rate_ref * dt) : 1.0f;
+    HuspImprovedStepCoef *k = &s->coef;
+    if (k->valid && memcmp(&k->dt, &dt, sizeof dt) == 0)
+        return k;
+    const HuspImprovedParams *p = &s->p;
+    k->dt = dt;
+    k->rest = dt / (p->rest_tau + dt);
+    k->bias = dt / (p->bias_tau + dt);
+    k->lpf = dt / (p->acc_lpf_tau + dt);
+    k->rate_scale = p->rate_ref > 0.0f ? 1.0f / (p->rate_ref * dt) : 1.0f;
+    k->valid = 1;
+    return k;
 }
 
 /* Rest detection and, at rest, the gyro bias on all axes (BIAS3). */
@@ -74,7 +96,7 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
         memcpy(s->a_lp, acc, sizeof s->a_lp);
         s->lp_started = 1;
     }
-    const float k = dt / (p->rest_tau + dt);
+    const float k = step_coef(s, dt)->rest;
     float dw2 = 0.0f, da2 = 0.0f, w2 = 0.0f;
     for (int i = 0; i < 3; i++) {
         s->w_lp[i] += k * (gyr[i] - s->w_lp[i]);
@@ -88,7 +110,7 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
     s->rest_timer = steady ? s->rest_timer + dt : 0.0f;
     s->rest = s->rest_timer >= p->rest_time;
     if (s->rest && (p->features & HUSP_IMP_BIAS3)) {
-        const float kb = dt / (p->bias_tau + dt);
+        const float kb = step_coef(s, dt)->bias;
         for (int i = 0; i < 3; i++) {
             s->bias[i] += kb * (gyr[i] - s->bias[i]);
             s->bias[i] = fminf(fmaxf(s->bias[i], -p->bias_max), p->bias_max);
@@ -100,38 +122,48 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
     }
 }
 
-/* Tilt covariance over the step: P = M P M^T + Q (Q = dT^2 B Sigma B^T as eq. 11). */
-static void tilt_cov_predict(HuspTiltEkf *t, const float M[9], const float w[3], float dt,
-                             const float gyro_var[3])
+/* Tilt covariance over the step: P = M P M^T + Q, Q = dT^2 B Sigma B^T with B = [x]x as
+ * eq. 11, on the upper triangle (P is symmetric): one full product A = M P, then the six
+ * entries of A M^T, and Q written out as husp_tilt_predict does. */
+static void tilt_cov_predict(HuspTiltEkf *t, const float M[9], float dt, const float gyro_var[3])
 {
-    float F[9], B[9], tmp[9], MT[9];
-    husp_tilt_jacobians(t->x, w, F, B);
-    husp_mat3_mul(M, t->P, tmp);
-    husp_mat3_transpose(M, MT);
-    husp_mat3_mul(tmp, MT, t->P);
+    const float *x = t->x;
+    float A[9];
+    husp_mat3_mul(M, t->P, A);
+    float *P = t->P;
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            t->P[3 * i + j] += dt * dt *
-                               (B[3 * i] * gyro_var[0] * B[3 * j] +
-                                B[3 * i + 1] * gyro_var[1] * B[3 * j + 1] +
-                                B[3 * i + 2] * gyro_var[2] * B[3 * j + 2]);
-    husp_mat3_symmetrize(t->P);
+        for (int j = i; j < 3; j++)
+            P[3 * i + j] = A[3 * i] * M[3 * j] + A[3 * i + 1] * M[3 * j + 1] +
+                           A[3 * i + 2] * M[3 * j + 2];
+    const float d2 = dt * dt;
+    const float s0 = d2 * gyro_var[0], s1 = d2 * gyro_var[1], s2 = d2 * gyro_var[2];
+    P[0] += x[2] * x[2] * s1 + x[1] * x[1] * s2;
+    P[4] += x[2] * x[2] * s0 + x[0] * x[0] * s2;
+    P[8] += x[1] * x[1] * s0 + x[0] * x[0] * s1;
+    P[1] -= x[0] * x[1] * s2;
+    P[2] -= x[0] * x[2] * s1;
+    P[5] -= x[1] * x[2] * s0;
+    P[3] = P[1], P[6] = P[2], P[7] = P[5];
 }
 
-/* Re-orthonormalise E (rows) against float drift: Gram-Schmidt on rows 0 and 1, row 2 as
- * their cross product. */
+/* v scaled back to unit length from |v|^2 = n2 near 1: one Newton step of 1/sqrt, exact to
+ * float precision for the drift of one step (|n2 - 1| ~ 1e-6), without sqrtf or a division. */
+static void renormalise(float v[3], float n2)
+{
+    const float k = 1.5f - 0.5f * n2;
+    v[0] *= k, v[1] *= k, v[2] *= k;
+}
+
+/* Re-orthonormalise E (rows) against float drift: rows 0 and 1 renormalised and made
+ * orthogonal, row 2 as their cross product. */
 static void orthonormalise(float E[9])
 {
     float *r0 = &E[0], *r1 = &E[3], *r2 = &E[6];
-    const float n0 = husp_vec3_norm(r0);
-    for (int i = 0; i < 3; i++)
-        r0[i] /= n0;
+    renormalise(r0, husp_vec3_dot(r0, r0));
     const float d = husp_vec3_dot(r0, r1);
     for (int i = 0; i < 3; i++)
         r1[i] -= d * r0[i];
-    const float n1 = husp_vec3_norm(r1);
-    for (int i = 0; i < 3; i++)
-        r1[i] /= n1;
+    renormalise(r1, husp_vec3_dot(r1, r1));
     husp_vec3_cross(r0, r1, r2);
 }
 
@@ -185,23 +217,47 @@ static float heading_correct_scalar(HuspHeadingEkf *h, float nu, float var)
     return k0 * nu;
 }
 
-/* Field norm and dip against the reference's (MAG_GATE); x is the down vector in b. */
-static bool field_disturbed(const HuspImprovedParams *p, const float m[3], const float x[3],
+/* What the magnetic gate needs of the reference field, recomputed only when the field or
+ * the threshold changes (learnt at start, then constant): |H|, its horizontal part and
+ * cos(mag_dip_th). */
+static void gate_reference(HuspImproved *s, const float ref[3])
+{
+    if (s->gate_valid && memcmp(s->gate_ref, ref, sizeof s->gate_ref) == 0 &&
+        s->gate_dip_th == s->p.mag_dip_th)
+        return;
+    memcpy(s->gate_ref, ref, sizeof s->gate_ref);
+    s->gate_dip_th = s->p.mag_dip_th;
+    s->gate_ref_norm = husp_vec3_norm(ref);
+    s->gate_ref_h = sqrtf(ref[0] * ref[0] + ref[1] * ref[1]);
+    s->gate_cos_th = cosf(s->p.mag_dip_th);
+    s->gate_valid = 1;
+}
+
+/* Field norm and dip against the reference's (MAG_GATE); x is the unit down vector in b.
+ * Disturbed when | |m| / |H| - 1 | > mag_norm_th or |dip - dip_ref| > mag_dip_th, the
+ * latter as cos(dip - dip_ref) < cos(mag_dip_th) with cos(dip - dip_ref) = (h |H_h| +
+ * v H_D) / (|m| |H|) (v = m . x, h = sqrt(|m|^2 - v^2)): the same test without asinf and
+ * atan2f. */
+static bool field_disturbed(HuspImproved *s, const float m[3], const float x[3],
                             const float ref[3])
 {
-    const float nm = husp_vec3_norm(m), nref = husp_vec3_norm(ref);
-    if (!(nm > 0.0f) || !(nref > 0.0f))
+    gate_reference(s, ref);
+    const float nref = s->gate_ref_norm;
+    const float nm2 = husp_vec3_dot(m, m);
+    if (!(nm2 > 0.0f) || !(nref > 0.0f))
         return true;
-    if (fabsf(nm / nref - 1.0f) > p->mag_norm_th)
+    const float th = s->p.mag_norm_th, hi = (1.0f + th) * nref, lo = (1.0f - th) * nref;
+    if (nm2 > hi * hi || (lo > 0.0f && nm2 < lo * lo))
         return true;
-    const float s = husp_vec3_dot(m, x) / (nm * husp_vec3_norm(x));
-    const float dip = asinf(fminf(fmaxf(s, -1.0f), 1.0f));
-    const float dip_ref = atan2f(ref[2], sqrtf(ref[0] * ref[0] + ref[1] * ref[1]));
-    return fabsf(dip - dip_ref) > p->mag_dip_th;
+    const float nm = sqrtf(nm2);
+    const float v = husp_vec3_dot(m, x);
+    const float h = sqrtf(fmaxf(nm2 - v * v, 0.0f));
+    return h * s->gate_ref_h + v * ref[2] < s->gate_cos_th * nm * nref;
 }
 
 /* Heading innovation of field m: the yaw error that turns the horizontal part of the field
- * seen in n (E^T m) onto the reference's; false when that part is too small to tell. */
+ * seen in n (E^T m) onto the reference's, the angle between the two horizontal vectors
+ * (one atan2f of their cross and dot products); false when that part is too small. */
 static bool heading_innovation(const float E[9], const float m[3], const float ref[3],
                                float *nu, float *horiz2)
 {
@@ -210,7 +266,7 @@ static bool heading_innovation(const float E[9], const float m[3], const float r
     *horiz2 = mn[0] * mn[0] + mn[1] * mn[1];
     if (!(*horiz2 > 1e-6f * (ref[0] * ref[0] + ref[1] * ref[1] + ref[2] * ref[2])))
         return false;
-    *nu = husp_wrap_pi(atan2f(ref[1], ref[0]) - atan2f(mn[1], mn[0]));
+    *nu = atan2f(mn[0] * ref[1] - mn[1] * ref[0], mn[0] * ref[0] + mn[1] * ref[1]);
     return true;
 }
 
@@ -218,8 +274,9 @@ static bool heading_innovation(const float E[9], const float m[3], const float r
  * the end of reference learning, a re-seed). */
 static void sync_attitude(HuspImproved *s, const HuspDualState *c)
 {
-    if (s->e_valid && c->heading.psi == s->psi_sync && c->tilt.x[0] == s->x_sync[0] &&
-        c->tilt.x[1] == s->x_sync[1] && c->tilt.x[2] == s->x_sync[2])
+    /* bitwise: the core either left them as published or wrote new values */
+    if (s->e_valid && memcmp(&c->heading.psi, &s->psi_sync, sizeof s->psi_sync) == 0 &&
+        memcmp(c->tilt.x, s->x_sync, sizeof s->x_sync) == 0)
         return;
     float euler[3];
     husp_tilt_angles(c->tilt.x, &euler[HUSP_ROLL], &euler[HUSP_PITCH]);
@@ -231,10 +288,10 @@ static void sync_attitude(HuspImproved *s, const HuspDualState *c)
 /* Tilt and yaw written back from E for everything that reads the core's state. */
 static void publish_attitude(HuspImproved *s, HuspDualState *c)
 {
-    const float x[3] = {s->E[2], s->E[5], s->E[8]};
-    const float n = husp_vec3_norm(x);
+    float x[3] = {s->E[2], s->E[5], s->E[8]}; /* a column of the orthonormal E: unit */
+    renormalise(x, husp_vec3_dot(x, x));
     for (int i = 0; i < 3; i++)
-        c->tilt.x[i] = x[i] / n;
+        c->tilt.x[i] = x[i];
     c->heading.psi = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
     memcpy(s->x_sync, c->tilt.x, sizeof s->x_sync);
     s->psi_sync = c->heading.psi;
@@ -255,29 +312,27 @@ static void acc_variance(const HuspImproved *s, const HuspFusionParams *p, const
     }
 }
 
-/* ACC_LPF: the accelerometer low-passed in the gyro-only frame I and turned back into b.
- * G (I -> b) follows the gyro exactly (G' = M G) and is never corrected, so gravity is
- * nearly constant in I while a hand's back-and-forth accelerations average out. */
+/* ACC_LPF: the accelerometer low-passed in the gyro-only frame I (which turns with the probe
+ * but is never corrected) and turned back into b. Kept in b directly: with G (I -> b)
+ * following the gyro, G' = M G, the low-pass in I read in b is l' = M l + k (a - M l), so
+ * one matrix-vector product a step replaces G's 3x3 product and re-orthonormalisation
+ * (the same numbers, a fraction of the cost: docs/firmware.md, cost). Gravity is nearly
+ * constant in I while a hand's back-and-forth accelerations average out there. */
 static void acc_lowpass(HuspImproved *s, const float M[9], const float a[3], float dt,
                         float out[3])
 {
     if (!s->g_valid) {
-        for (int i = 0; i < 9; i++)
-            s->G[i] = (i % 4 == 0) ? 1.0f : 0.0f;
-        memcpy(s->a_i, a, sizeof s->a_i);
+        memcpy(s->a_lp_b, a, sizeof s->a_lp_b);
         s->g_valid = 1;
     } else {
-        float Gn[9];
-        husp_mat3_mul(M, s->G, Gn);
-        memcpy(s->G, Gn, sizeof Gn);
-        orthonormalise(s->G);
+        float r[3];
+        husp_mat3_mul_vec(M, s->a_lp_b, r);
+        memcpy(s->a_lp_b, r, sizeof r);
     }
-    float ai[3];
-    husp_mat3_tmul_vec(s->G, a, ai);
-    const float k = dt / (s->p.acc_lpf_tau + dt);
+    const float k = step_coef(s, dt)->lpf;
     for (int i = 0; i < 3; i++)
-        s->a_i[i] += k * (ai[i] - s->a_i[i]);
-    husp_mat3_mul_vec(s->G, s->a_i, out);
+        s->a_lp_b[i] += k * (a[i] - s->a_lp_b[i]);
+    memcpy(out, s->a_lp_b, sizeof s->a_lp_b);
 }
 
 /* The full-attitude propagation (EXACT). */
@@ -295,7 +350,7 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
     step_rotation(w, dt, M);
     husp_mat3_mul(M, s->E, En);
     memcpy(s->E, En, sizeof En);
-    tilt_cov_predict(&c->tilt, M, w, dt, gvar);
+    tilt_cov_predict(&c->tilt, M, dt, gvar);
     turn_yaw(s->E, -c->heading.bias * dt);
     orthonormalise(s->E);
     const float *x = c->tilt.x;
@@ -316,7 +371,7 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
     if (acc_ok) {
         float var[3], af[3];
         acc_variance(s, p, a, w, var);
-        const float r = rate_scale(&s->p, dt);
+        const float r = step_coef(s, dt)->rate_scale;
         var[0] *= r, var[1] *= r, var[2] *= r;
         if (s->p.features & HUSP_IMP_ACC_LPF)
             acc_lowpass(s, M, a, dt, af);
@@ -327,7 +382,8 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
         else
             fl |= HUSP_FLAG_NUMERIC;
     }
-    c->gimbal = sqrtf(s->E[5] * s->E[5] + s->E[8] * s->E[8]) < p->gimbal_cos;
+    /* cos(pitch)^2 against gimbal_cos^2 (both >= 0): no sqrtf */
+    c->gimbal = s->E[5] * s->E[5] + s->E[8] * s->E[8] < p->gimbal_cos * p->gimbal_cos;
     if (c->gimbal)
         fl |= HUSP_FLAG_GIMBAL; /* reported only: the heading stays defined here */
 
@@ -335,7 +391,7 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
     if (mag_ok && c->learn_remaining == 0) {
         const float xd[3] = {s->E[2], s->E[5], s->E[8]};
         s->mag_disturbed = (s->p.features & HUSP_IMP_MAG_GATE) &&
-                           field_disturbed(&s->p, m, xd, c->ref_field);
+                           field_disturbed(s, m, xd, c->ref_field);
         if (s->mag_disturbed) {
             fl |= HUSP_FLAG_IMP_MAG_DISTURBED;
         } else if (s->p.features & HUSP_IMP_MAG_HEADING) {
@@ -343,7 +399,7 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
             if (heading_innovation(s->E, m, c->ref_field, &nu, &h2)) {
                 const float var = ((p->mag_var[0] + p->mag_var[1]) * 0.5f / h2 +
                                    sq(s->p.heading_sd)) *
-                                  rate_scale(&s->p, dt);
+                                  step_coef(s, dt)->rate_scale;
                 turn_yaw(s->E, heading_correct_scalar(&c->heading, nu, var));
             }
         } else {
@@ -371,7 +427,7 @@ bool husp_improved_replaces_steps(const HuspImproved *s, int32_t variant)
 
 /* The rate the filters see (bias-corrected) and the gyro variances for the tilt (gvar, with
  * GYRO_ERR's floor) and the heading (hvar). */
-static void body_rate(const HuspImproved *s, const HuspFusionParams *p, const float gyr[3],
+static void body_rate(HuspImproved *s, const HuspFusionParams *p, const float gyr[3],
                       bool gyro_ok, float dt, float w[3], float gvar[3], float hvar[3])
 {
     if (!gyro_ok) {
@@ -390,23 +446,43 @@ static void body_rate(const HuspImproved *s, const HuspFusionParams *p, const fl
         for (int i = 0; i < 3; i++)
             gvar[i] += extra;
     }
-    const float r = rate_scale(&s->p, dt);
+    const float r = step_coef(s, dt)->rate_scale;
     for (int i = 0; i < 3; i++)
         gvar[i] *= r, hvar[i] *= r;
 }
 
-/* MIDSTAMP: v turned by the second half of the step's rotation (or copied). */
-static void to_interval_end(const HuspImproved *s, const float w[3], float dt, const float v[3],
-                            bool ok, float out[3])
+/* MIDSTAMP: the second half of the step's rotation, t = w dt / 2, and its Rodrigues
+ * coefficients, computed once for both vectors. */
+typedef struct {
+    float t[3], A, C;
+    bool on;
+} HalfStep;
+
+static HalfStep half_step(const HuspImproved *s, const float w[3], float dt)
 {
-    if (!ok || !(s->p.features & HUSP_IMP_MIDSTAMP)) {
+    HalfStep h = {.on = (s->p.features & HUSP_IMP_MIDSTAMP) != 0};
+    if (h.on) {
+        const float k = 0.5f * dt;
+        h.t[0] = w[0] * k, h.t[1] = w[1] * k, h.t[2] = w[2] * k;
+        rotation_coefficients(h.t[0] * h.t[0] + h.t[1] * h.t[1] + h.t[2] * h.t[2], &h.A, &h.C);
+    }
+    return h;
+}
+
+/* v turned to the interval's end (or copied): exp(-[t]x) v = v - A (t x v) + C t x (t x v),
+ * on the vector itself (no matrix). */
+static void to_interval_end(const HalfStep *h, const float v[3], bool ok, float out[3])
+{
+    if (!ok || !h->on) {
         for (int i = 0; i < 3; i++)
             out[i] = ok ? v[i] : 0.0f;
         return;
     }
-    float Mh[9];
-    step_rotation(w, 0.5f * dt, Mh);
-    husp_mat3_mul_vec(Mh, v, out);
+    float tv[3], ttv[3];
+    husp_vec3_cross(h->t, v, tv);
+    husp_vec3_cross(h->t, tv, ttv);
+    for (int i = 0; i < 3; i++)
+        out[i] = v[i] - h->A * tv[i] + h->C * ttv[i];
 }
 
 uint32_t husp_improved_inputs(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
@@ -419,8 +495,9 @@ uint32_t husp_improved_inputs(HuspImproved *s, HuspDualState *c, const HuspFusio
     body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar); /* w = 0 without a usable gyro */
     for (int i = 0; i < 3; i++)
         gyr_out[i] = gyro_ok ? w[i] : gyr[i]; /* a bad sample: the paper's step judges it */
-    to_interval_end(s, w, dt, acc, acc_ok, acc_out);
-    to_interval_end(s, w, dt, mag, mag_ok, mag_out);
+    const HalfStep hs = half_step(s, w, dt);
+    to_interval_end(&hs, acc, acc_ok, acc_out);
+    to_interval_end(&hs, mag, mag_ok, mag_out);
     if (s->rest)
         s->n_rest++;
     return s->rest ? HUSP_FLAG_IMP_REST : 0u;
@@ -436,8 +513,9 @@ uint32_t husp_improved_step(HuspImproved *s, HuspDualState *c, const HuspFusionP
         fl |= HUSP_FLAG_IMP_REST, s->n_rest++;
     float w[3], gvar[3], hvar[3], a[3], m[3];
     body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar);
-    to_interval_end(s, w, dt, acc, acc_ok, a);
-    to_interval_end(s, w, dt, mag, mag_ok, m);
+    const HalfStep hs = half_step(s, w, dt);
+    to_interval_end(&hs, acc, acc_ok, a);
+    to_interval_end(&hs, mag, mag_ok, m);
     fl |= step_exact(s, c, p, w, gvar, hvar, a, acc_ok, m, mag_ok, dt);
     if (fl & HUSP_FLAG_IMP_MAG_DISTURBED)
         s->n_mag_disturbed++;

@@ -16,8 +16,15 @@
 #include "fusion/husp_fusion_params.h"
 #include "fusion/husp_improved_params.h"
 
+/* Coefficients of one step that depend on dt only (husp_improved.c, step_coef). */
+typedef struct {
+    float dt, rest, bias, lpf, rate_scale;
+    uint32_t valid;
+} HuspImprovedStepCoef;
+
 typedef struct {
     HuspImprovedParams p;
+    HuspImprovedStepCoef coef;
     float bias[3];      /* gyro bias, rad/s (BIAS3) */
     float w_lp[3];      /* low-passed gyro and accelerometer for rest detection */
     float a_lp[3];
@@ -26,9 +33,12 @@ typedef struct {
     float x_sync[3];    /* tilt x and yaw written from E last step: if the core changed them */
     float psi_sync;     /* (start, reset, reference learning), E is rebuilt from them */
     uint32_t e_valid;
-    float G[9];         /* gyro-only strapdown attitude I -> b (ACC_LPF) */
-    float a_i[3];       /* low-passed accelerometer in I */
+    float a_lp_b[3];    /* ACC_LPF: the accelerometer low-passed in the gyro-only frame,
+                           read in b */
     uint32_t g_valid;
+    float gate_ref[3];  /* MAG_GATE: the reference field its figures below are of */
+    float gate_dip_th, gate_ref_norm, gate_ref_h, gate_cos_th;
+    uint32_t gate_valid;
     uint32_t lp_started, rest, mag_disturbed;
     uint32_t n_rest, n_mag_disturbed;
 } HuspImproved;

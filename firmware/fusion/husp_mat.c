@@ -103,3 +103,11 @@ bool husp_all_below(const float *v, int n, float limit)
             return false;
     return true;
 }
+
+bool husp_any_nonzero(const float *v, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (magnitude_bits(v[i]) != 0u)
+            return true;
+    return false;
+}

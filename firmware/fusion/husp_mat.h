@@ -29,5 +29,7 @@ bool husp_all_finite(const float *v, int n);
  * per value, as IEEE-754 magnitudes order like their bit patterns and NaN/Inf lie above
  * every finite one (cheap on the soft-float target). */
 bool husp_all_below(const float *v, int n, float limit);
+/* True when some element is not +-0 (an integer test on the bits: no soft-float compare). */
+bool husp_any_nonzero(const float *v, int n);
 
 #endif
