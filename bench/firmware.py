@@ -119,7 +119,7 @@ def category(name: str) -> str:
         return "soft-float helpers (libgcc)"
     if _LIBM.search(name):
         return "libm (trigonometry, sqrt)"
-    return "filter code (firmware/fusion)"
+    return "filter code and libc (memcpy)"
 
 
 def print_profile(exe: Path, variant: str, n: int, top: int = 18) -> None:

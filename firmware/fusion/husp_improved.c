@@ -167,24 +167,23 @@ static void orthonormalise(float E[9])
     husp_vec3_cross(r0, r1, r2);
 }
 
-/* E <- R E with R the smallest rotation taking unit a to unit b (both in b coordinates):
- * R = I + [v]x + [v]x^2 / (1 + c), v = a x b, c = a . b (exact, no trigonometry). */
+/* E <- R E with R the smallest rotation taking unit a to unit b (both in b coordinates),
+ * to first order: R = I + [v]x + O(|v|^2), v = a x b, applied column by column
+ * (E_j + v x E_j). A Kalman step turns x by well under a degree, so the second-order term
+ * is below float precision's reach in the attitude (BROAD unchanged) and the next step's
+ * re-orthonormalisation restores unit length; this saves a 3x3 product and a division. */
 static void turn_onto(float E[9], const float a[3], const float b[3])
 {
     float v[3];
     husp_vec3_cross(a, b, v);
-    const float c = husp_vec3_dot(a, b);
-    if (c <= -0.99f)
+    if (husp_vec3_dot(a, b) <= -0.99f)
         return; /* a half-turn correction is never a Kalman step: ignore */
-    const float k = 1.0f / (1.0f + c);
-    const float R[9] = {
-        1.0f - k * (v[1] * v[1] + v[2] * v[2]), -v[2] + k * v[0] * v[1], v[1] + k * v[0] * v[2],
-        v[2] + k * v[0] * v[1], 1.0f - k * (v[0] * v[0] + v[2] * v[2]), -v[0] + k * v[1] * v[2],
-        -v[1] + k * v[0] * v[2], v[0] + k * v[1] * v[2], 1.0f - k * (v[0] * v[0] + v[1] * v[1]),
-    };
-    float out[9];
-    husp_mat3_mul(R, E, out);
-    memcpy(E, out, sizeof out);
+    for (int j = 0; j < 3; j++) {
+        const float e0 = E[j], e1 = E[3 + j], e2 = E[6 + j];
+        E[j] = e0 + v[1] * e2 - v[2] * e1;
+        E[3 + j] = e1 + v[2] * e0 - v[0] * e2;
+        E[6 + j] = e2 + v[0] * e1 - v[1] * e0;
+    }
 }
 
 /* E <- E R_z(d): the attitude turned about the vertical, yaw + d (E = R_x R_y R_z). */
@@ -377,7 +376,8 @@ static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionPa
             acc_lowpass(s, M, a, dt, af);
         else
             memcpy(af, a, sizeof af);
-        if (husp_tilt_correct(&c->tilt, af, p->gravity, var))
+        /* x's direction is all turn_onto uses; publish_attitude writes a unit x from E */
+        if (husp_tilt_correct_unnormalised(&c->tilt, af, p->gravity, var))
             turn_onto(s->E, xe, c->tilt.x);
         else
             fl |= HUSP_FLAG_NUMERIC;

@@ -115,6 +115,15 @@ void husp_tilt_predict(HuspTiltEkf *t, const float w[3], float dt, const float g
 
 bool husp_tilt_correct(HuspTiltEkf *t, const float acc[3], float g, const float acc_var[3])
 {
+    if (!husp_tilt_correct_unnormalised(t, acc, g, acc_var))
+        return false;
+    normalise(t->x);
+    return true;
+}
+
+bool husp_tilt_correct_unnormalised(HuspTiltEkf *t, const float acc[3], float g,
+                                    const float acc_var[3])
+{
     /* H = -g I (eq. 13): S = g^2 P + R, K = P H^T S^-1 = -g P S^-1 = -g (S^-1 P)^T. */
     const float g2 = g * g;
     float S[9], Sinv[9], M[9];
@@ -141,6 +150,5 @@ bool husp_tilt_correct(HuspTiltEkf *t, const float acc[3], float g, const float 
     P[4] = acc_var[1] * M[4], P[5] = acc_var[1] * M[5];
     P[8] = acc_var[2] * M[8];
     P[3] = P[1], P[6] = P[2], P[7] = P[5];
-    normalise(t->x);
     return true;
 }

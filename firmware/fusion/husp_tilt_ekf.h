@@ -54,5 +54,10 @@ void husp_tilt_predict(HuspTiltEkf *t, const float omega[3], float dt, const flo
 /* Correction with the accelerometer (eq. 12-13); false (state untouched) if the
  * innovation covariance cannot be inverted. */
 bool husp_tilt_correct(HuspTiltEkf *t, const float acc[3], float gravity, const float acc_var[3]);
+/* The same correction without normalising x afterwards (|x| then differs from 1 by the
+ * square of the correction): for a caller that only needs x's direction change, as the
+ * improved variant's first-order turn of its attitude matrix (saves a sqrtf and a division). */
+bool husp_tilt_correct_unnormalised(HuspTiltEkf *t, const float acc[3], float gravity,
+                                    const float acc_var[3]);
 
 #endif
