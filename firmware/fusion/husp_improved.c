@@ -1,61 +1,16 @@
 /* The IMPROVED variant's steps (see husp_improved.h for what each feature does and why).
- * Called from husp_fusion_update in place of the paper's tilt_step + heading_step; reuses
+ * Composed by husp_fusion_update in place of the paper's tilt and heading steps, over
+ * explicit structs (husp_improved.h); reuses
  * the Tilt and Heading EKFs' own functions wherever the paper's step is kept. */
 #include <math.h>
 #include <string.h>
 
 #include "fusion/husp_euler.h"
-#include "fusion/husp_improved_step.h"
+#include "fusion/husp_improved.h"
+#include "fusion/husp_tilt_ekf.h"
 #include "fusion/husp_mat.h"
 
 #define DEG 0.0174532925199433f
-
-void husp_improved_default_params(HuspImprovedParams *p)
-{
-    if (!p)
-        return;
-    memset(p, 0, sizeof *p);
-    /* On by default: the steps that lower the error on BROAD's undisturbed trials at 30 Hz
-     * (the tuning set) without raising it on the disturbed ones (docs/accuracy.md,
-     * ablation). The others stay available for the ablation and other sensors. */
-    p->features = HUSP_IMP_DEFAULT;
-    /* Rest detector: VQF's defaults (Laidig & Seel 2023, restThGyr 2 deg/s, restThAcc
-     * 0.5 m/s^2, restMinT 1.5 s, restFilterTau 0.5 s). */
-    p->rest_gyro_th = 2.0f * DEG;
-    p->rest_acc_th = 0.5f;
-    p->rest_time = 1.5f;
-    p->rest_tau = 0.5f;
-    p->bias_tau = 2.0f;
-    p->bias_max = 5.0f * DEG; /* MPU-9150 datasheet: +-20 deg/s initial ZRO; after the
-                                 driver's calibration a few deg/s at most */
-    /* Dynamic acceleration (ACC_ADAPT, off by default): a hand-held probe's linear
-     * accelerations are ~0.5-2 m/s^2. Off because a norm test selects the samples whose
-     * linear acceleration is horizontal (| |a| - g | small) and so biases the tilt; ACC_LPF
-     * averages them out instead. */
-    p->acc_sd_min = 0.5f;
-    p->acc_k_norm = 2.0f;
-    p->acc_k_gyro = 0.5f;
-    /* Magnetic disturbance (MAG_GATE): the Earth field's norm and dip are constant in a
-     * room to a few percent and about a degree; iron and magnets change them more. Tuned on
-     * BROAD's undisturbed trials at 30 Hz (docs/accuracy.md): 4 % and 1.5 deg. */
-    p->mag_norm_th = 0.04f;
-    p->mag_dip_th = 1.5f * DEG;
-    /* Compass heading sd on top of the field noise (soft iron, residual disturbance). */
-    p->heading_sd = 3.0f * DEG;
-    /* GYRO_ERR: a rate error floor of 0.15 deg/s (bias left over after the rest estimate,
-     * scale-factor error at moderate rates; tuned on the undisturbed trials); no part
-     * proportional to |w| (it makes the tilt trust the accelerometer most in the fastest,
-     * most accelerated movements). */
-    p->gyro_sd_min = 0.15f * DEG;
-    p->gyro_k_rate = 0.0f;
-    p->yaw_rate_sd = 0.0f;
-    /* ACC_LPF: 1 s, between a hand's back-and-forth (~1 Hz) and the gyro's drift. */
-    p->acc_lpf_tau = 1.0f;
-    /* The per-sample variances (the paper's MPU-9150 defaults, the floors above) are those
-     * of 30 Hz samples, each an average over its interval: at f Hz a sample averages
-     * 30/f as many raw readings, so its variance is f/30 times larger. */
-    p->rate_ref = 30.0f;
-}
 
 void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p)
 {
@@ -68,7 +23,21 @@ void husp_improved_init(HuspImproved *s, const HuspImprovedParams *p)
         husp_improved_default_params(&s->p);
 }
 
-size_t husp_improved_sizeof_params(void) { return sizeof(HuspImprovedParams); }
+/* Rodrigues' coefficients of a turn by angle a (a2 = a^2): A = sin(a) / a and
+ * C = (1 - cos(a)) / a^2. Up to a = 0.5 rad (860 deg/s at 30 Hz) their series to a^6 is
+ * exact in float (the next terms are below 1e-8) and saves the soft-float sinf, cosf and
+ * sqrtf, which glibc computes in double. */
+static void rotation_coefficients(float a2, float *A, float *C)
+{
+    if (a2 < 0.25f) {
+        *A = 1.0f - a2 * (1.0f / 6.0f - a2 * (1.0f / 120.0f - a2 * (1.0f / 5040.0f)));
+        *C = 0.5f - a2 * (1.0f / 24.0f - a2 * (1.0f / 720.0f - a2 * (1.0f / 40320.0f)));
+    } else {
+        const float a = sqrtf(a2);
+        *A = sinf(a) / a;
+        *C = (1.0f - cosf(a)) / a2;
+    }
+}
 
 /* M = exp(-[w dt]x): how the probe-frame coordinates of a fixed n-frame vector change over
  * a step with constant body rate w (x' = x X w, integrated exactly; Rodrigues). */
@@ -77,14 +46,7 @@ static void step_rotation(const float w[3], float dt, float M[9])
     const float tx = w[0] * dt, ty = w[1] * dt, tz = w[2] * dt;
     const float a2 = tx * tx + ty * ty + tz * tz;
     float A, C; /* M = I - A K + C K^2, K = [t]x */
-    if (a2 < 1e-6f) {
-        A = 1.0f - a2 / 6.0f;
-        C = 0.5f - a2 / 24.0f;
-    } else {
-        const float a = sqrtf(a2);
-        A = sinf(a) / a;
-        C = (1.0f - cosf(a)) / a2;
-    }
+    rotation_coefficients(a2, &A, &C);
     /* K^2 = t t^T - a2 I */
     M[0] = 1.0f + C * (tx * tx - a2);
     M[1] = A * tz + C * tx * ty;
@@ -99,11 +61,24 @@ static void step_rotation(const float w[3], float dt, float M[9])
 
 static float sq(float v) { return v * v; }
 
-/* f / rate_ref: an averaged sample's variance grows with the rate (fewer raw readings in
- * it), so the per-sample variances meant for rate_ref are scaled by it at rate f = 1/dt. */
-static float rate_scale(const HuspImprovedParams *p, float dt)
+/* The per-step coefficients that depend only on dt and the parameters, computed again only
+ * when dt changes (at a steady rate: once), which saves five soft-float divisions a step:
+ * the rest, bias and ACC_LPF low-pass gains k = dt / (tau + dt), and rate_scale, the
+ * f / rate_ref by which the per-sample variances meant for rate_ref are scaled at rate
+ * f = 1/dt (an averaged sample's variance grows with the rate: fewer raw readings in it). */
+static const HuspImprovedStepCoef *step_coef(HuspImproved *s, float dt)
 {
-    return p->rate_ref > 0.0f ? 1.0f / (p->rate_ref * dt) : 1.0f;
+    HuspImprovedStepCoef *k = &s->coef;
+    if (k->valid && memcmp(&k->dt, &dt, sizeof dt) == 0)
+        return k;
+    const HuspImprovedParams *p = &s->p;
+    k->dt = dt;
+    k->rest = dt / (p->rest_tau + dt);
+    k->bias = dt / (p->bias_tau + dt);
+    k->lpf = dt / (p->acc_lpf_tau + dt);
+    k->rate_scale = p->rate_ref > 0.0f ? 1.0f / (p->rate_ref * dt) : 1.0f;
+    k->valid = 1;
+    return k;
 }
 
 /* Rest detection and, at rest, the gyro bias on all axes (BIAS3). */
@@ -121,7 +96,7 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
         memcpy(s->a_lp, acc, sizeof s->a_lp);
         s->lp_started = 1;
     }
-    const float k = dt / (p->rest_tau + dt);
+    const float k = step_coef(s, dt)->rest;
     float dw2 = 0.0f, da2 = 0.0f, w2 = 0.0f;
     for (int i = 0; i < 3; i++) {
         s->w_lp[i] += k * (gyr[i] - s->w_lp[i]);
@@ -135,7 +110,7 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
     s->rest_timer = steady ? s->rest_timer + dt : 0.0f;
     s->rest = s->rest_timer >= p->rest_time;
     if (s->rest && (p->features & HUSP_IMP_BIAS3)) {
-        const float kb = dt / (p->bias_tau + dt);
+        const float kb = step_coef(s, dt)->bias;
         for (int i = 0; i < 3; i++) {
             s->bias[i] += kb * (gyr[i] - s->bias[i]);
             s->bias[i] = fminf(fmaxf(s->bias[i], -p->bias_max), p->bias_max);
@@ -147,59 +122,68 @@ static void rest_step(HuspImproved *s, const float gyr[3], bool gyro_ok, const f
     }
 }
 
-/* Tilt covariance over the step: P = M P M^T + Q (Q = dT^2 B Sigma B^T as eq. 11). */
-static void tilt_cov_predict(HuspTiltEkf *t, const float M[9], const float w[3], float dt,
-                             const float gyro_var[3])
+/* Tilt covariance over the step: P = M P M^T + Q, Q = dT^2 B Sigma B^T with B = [x]x as
+ * eq. 11, on the upper triangle (P is symmetric): one full product A = M P, then the six
+ * entries of A M^T, and Q written out as husp_tilt_predict does. */
+static void tilt_cov_predict(HuspTiltEkf *t, const float M[9], float dt, const float gyro_var[3])
 {
-    float F[9], B[9], tmp[9], MT[9];
-    husp_tilt_jacobians(t->x, w, F, B);
-    husp_mat3_mul(M, t->P, tmp);
-    husp_mat3_transpose(M, MT);
-    husp_mat3_mul(tmp, MT, t->P);
+    const float *x = t->x;
+    float A[9];
+    husp_mat3_mul(M, t->P, A);
+    float *P = t->P;
     for (int i = 0; i < 3; i++)
-        for (int j = 0; j < 3; j++)
-            t->P[3 * i + j] += dt * dt *
-                               (B[3 * i] * gyro_var[0] * B[3 * j] +
-                                B[3 * i + 1] * gyro_var[1] * B[3 * j + 1] +
-                                B[3 * i + 2] * gyro_var[2] * B[3 * j + 2]);
-    husp_mat3_symmetrize(t->P);
+        for (int j = i; j < 3; j++)
+            P[3 * i + j] = A[3 * i] * M[3 * j] + A[3 * i + 1] * M[3 * j + 1] +
+                           A[3 * i + 2] * M[3 * j + 2];
+    const float d2 = dt * dt;
+    const float s0 = d2 * gyro_var[0], s1 = d2 * gyro_var[1], s2 = d2 * gyro_var[2];
+    P[0] += x[2] * x[2] * s1 + x[1] * x[1] * s2;
+    P[4] += x[2] * x[2] * s0 + x[0] * x[0] * s2;
+    P[8] += x[1] * x[1] * s0 + x[0] * x[0] * s1;
+    P[1] -= x[0] * x[1] * s2;
+    P[2] -= x[0] * x[2] * s1;
+    P[5] -= x[1] * x[2] * s0;
+    P[3] = P[1], P[6] = P[2], P[7] = P[5];
 }
 
-/* Re-orthonormalise E (rows) against float drift: Gram-Schmidt on rows 0 and 1, row 2 as
- * their cross product. */
+/* v scaled back to unit length from |v|^2 = n2 near 1: one Newton step of 1/sqrt, exact to
+ * float precision for the drift of one step (|n2 - 1| ~ 1e-6), without sqrtf or a division. */
+static void renormalise(float v[3], float n2)
+{
+    const float k = 1.5f - 0.5f * n2;
+    v[0] *= k, v[1] *= k, v[2] *= k;
+}
+
+/* Re-orthonormalise E (rows) against float drift: rows 0 and 1 renormalised and made
+ * orthogonal, row 2 as their cross product. */
 static void orthonormalise(float E[9])
 {
     float *r0 = &E[0], *r1 = &E[3], *r2 = &E[6];
-    const float n0 = husp_vec3_norm(r0);
-    for (int i = 0; i < 3; i++)
-        r0[i] /= n0;
+    renormalise(r0, husp_vec3_dot(r0, r0));
     const float d = husp_vec3_dot(r0, r1);
     for (int i = 0; i < 3; i++)
         r1[i] -= d * r0[i];
-    const float n1 = husp_vec3_norm(r1);
-    for (int i = 0; i < 3; i++)
-        r1[i] /= n1;
+    renormalise(r1, husp_vec3_dot(r1, r1));
     husp_vec3_cross(r0, r1, r2);
 }
 
-/* E <- R E with R the smallest rotation taking unit a to unit b (both in b coordinates):
- * R = I + [v]x + [v]x^2 / (1 + c), v = a x b, c = a . b (exact, no trigonometry). */
+/* E <- R E with R the smallest rotation taking unit a to unit b (both in b coordinates),
+ * to first order: R = I + [v]x + O(|v|^2), v = a x b, applied column by column
+ * (E_j + v x E_j). A Kalman step turns x by well under a degree, so the second-order term
+ * is below float precision's reach in the attitude (BROAD unchanged) and the next step's
+ * re-orthonormalisation restores unit length; this saves a 3x3 product and a division. */
 static void turn_onto(float E[9], const float a[3], const float b[3])
 {
     float v[3];
     husp_vec3_cross(a, b, v);
-    const float c = husp_vec3_dot(a, b);
-    if (c <= -0.99f)
+    if (husp_vec3_dot(a, b) <= -0.99f)
         return; /* a half-turn correction is never a Kalman step: ignore */
-    const float k = 1.0f / (1.0f + c);
-    const float R[9] = {
-        1.0f - k * (v[1] * v[1] + v[2] * v[2]), -v[2] + k * v[0] * v[1], v[1] + k * v[0] * v[2],
-        v[2] + k * v[0] * v[1], 1.0f - k * (v[0] * v[0] + v[2] * v[2]), -v[0] + k * v[1] * v[2],
-        -v[1] + k * v[0] * v[2], v[0] + k * v[1] * v[2], 1.0f - k * (v[0] * v[0] + v[1] * v[1]),
-    };
-    float out[9];
-    husp_mat3_mul(R, E, out);
-    memcpy(E, out, sizeof out);
+    for (int j = 0; j < 3; j++) {
+        const float e0 = E[j], e1 = E[3 + j], e2 = E[6 + j];
+        E[j] = e0 + v[1] * e2 - v[2] * e1;
+        E[3 + j] = e1 + v[2] * e0 - v[0] * e2;
+        E[6 + j] = e2 + v[0] * e1 - v[1] * e0;
+    }
 }
 
 /* E <- E R_z(d): the attitude turned about the vertical, yaw + d (E = R_x R_y R_z). */
@@ -232,23 +216,47 @@ static float heading_correct_scalar(HuspHeadingEkf *h, float nu, float var)
     return k0 * nu;
 }
 
-/* Field norm and dip against the reference's (MAG_GATE); x is the down vector in b. */
-static bool field_disturbed(const HuspImprovedParams *p, const float m[3], const float x[3],
+/* What the magnetic gate needs of the reference field, recomputed only when the field or
+ * the threshold changes (learnt at start, then constant): |H|, its horizontal part and
+ * cos(mag_dip_th). */
+static void gate_reference(HuspImproved *s, const float ref[3])
+{
+    if (s->gate_valid && memcmp(s->gate_ref, ref, sizeof s->gate_ref) == 0 &&
+        s->gate_dip_th == s->p.mag_dip_th)
+        return;
+    memcpy(s->gate_ref, ref, sizeof s->gate_ref);
+    s->gate_dip_th = s->p.mag_dip_th;
+    s->gate_ref_norm = husp_vec3_norm(ref);
+    s->gate_ref_h = sqrtf(ref[0] * ref[0] + ref[1] * ref[1]);
+    s->gate_cos_th = cosf(s->p.mag_dip_th);
+    s->gate_valid = 1;
+}
+
+/* Field norm and dip against the reference's (MAG_GATE); x is the unit down vector in b.
+ * Disturbed when | |m| / |H| - 1 | > mag_norm_th or |dip - dip_ref| > mag_dip_th, the
+ * latter as cos(dip - dip_ref) < cos(mag_dip_th) with cos(dip - dip_ref) = (h |H_h| +
+ * v H_D) / (|m| |H|) (v = m . x, h = sqrt(|m|^2 - v^2)): the same test without asinf and
+ * atan2f. */
+static bool field_disturbed(HuspImproved *s, const float m[3], const float x[3],
                             const float ref[3])
 {
-    const float nm = husp_vec3_norm(m), nref = husp_vec3_norm(ref);
-    if (!(nm > 0.0f) || !(nref > 0.0f))
+    gate_reference(s, ref);
+    const float nref = s->gate_ref_norm;
+    const float nm2 = husp_vec3_dot(m, m);
+    if (!(nm2 > 0.0f) || !(nref > 0.0f))
         return true;
-    if (fabsf(nm / nref - 1.0f) > p->mag_norm_th)
+    const float th = s->p.mag_norm_th, hi = (1.0f + th) * nref, lo = (1.0f - th) * nref;
+    if (nm2 > hi * hi || (lo > 0.0f && nm2 < lo * lo))
         return true;
-    const float s = husp_vec3_dot(m, x) / (nm * husp_vec3_norm(x));
-    const float dip = asinf(fminf(fmaxf(s, -1.0f), 1.0f));
-    const float dip_ref = atan2f(ref[2], sqrtf(ref[0] * ref[0] + ref[1] * ref[1]));
-    return fabsf(dip - dip_ref) > p->mag_dip_th;
+    const float nm = sqrtf(nm2);
+    const float v = husp_vec3_dot(m, x);
+    const float h = sqrtf(fmaxf(nm2 - v * v, 0.0f));
+    return h * s->gate_ref_h + v * ref[2] < s->gate_cos_th * nm * nref;
 }
 
 /* Heading innovation of field m: the yaw error that turns the horizontal part of the field
- * seen in n (E^T m) onto the reference's; false when that part is too small to tell. */
+ * seen in n (E^T m) onto the reference's, the angle between the two horizontal vectors
+ * (one atan2f of their cross and dot products); false when that part is too small. */
 static bool heading_innovation(const float E[9], const float m[3], const float ref[3],
                                float *nu, float *horiz2)
 {
@@ -257,45 +265,45 @@ static bool heading_innovation(const float E[9], const float m[3], const float r
     *horiz2 = mn[0] * mn[0] + mn[1] * mn[1];
     if (!(*horiz2 > 1e-6f * (ref[0] * ref[0] + ref[1] * ref[1] + ref[2] * ref[2])))
         return false;
-    *nu = husp_wrap_pi(atan2f(ref[1], ref[0]) - atan2f(mn[1], mn[0]));
+    *nu = atan2f(mn[0] * ref[1] - mn[1] * ref[0], mn[0] * ref[0] + mn[1] * ref[1]);
     return true;
 }
 
 /* E from the core's tilt and yaw when they were changed outside this step (start, reset,
  * the end of reference learning, a re-seed). */
-static void sync_attitude(HuspFusion *f)
+static void sync_attitude(HuspImproved *s, const HuspDualState *c)
 {
-    HuspImproved *s = &f->imp;
-    if (s->e_valid && f->heading.psi == s->psi_sync && f->tilt.x[0] == s->x_sync[0] &&
-        f->tilt.x[1] == s->x_sync[1] && f->tilt.x[2] == s->x_sync[2])
+    /* bitwise: the core either left them as published or wrote new values */
+    if (s->e_valid && memcmp(&c->heading.psi, &s->psi_sync, sizeof s->psi_sync) == 0 &&
+        memcmp(c->tilt.x, s->x_sync, sizeof s->x_sync) == 0)
         return;
     float euler[3];
-    husp_fusion_get_euler(f, euler);
+    husp_tilt_angles(c->tilt.x, &euler[HUSP_ROLL], &euler[HUSP_PITCH]);
+    euler[HUSP_YAW] = c->heading.psi;
     husp_euler_to_matrix(euler, s->E);
     s->e_valid = 1;
 }
 
 /* Tilt and yaw written back from E for everything that reads the core's state. */
-static void publish_attitude(HuspFusion *f)
+static void publish_attitude(HuspImproved *s, HuspDualState *c)
 {
-    HuspImproved *s = &f->imp;
-    const float x[3] = {s->E[2], s->E[5], s->E[8]};
-    const float n = husp_vec3_norm(x);
+    float x[3] = {s->E[2], s->E[5], s->E[8]}; /* a column of the orthonormal E: unit */
+    renormalise(x, husp_vec3_dot(x, x));
     for (int i = 0; i < 3; i++)
-        f->tilt.x[i] = x[i] / n;
-    f->heading.psi = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
-    memcpy(s->x_sync, f->tilt.x, sizeof s->x_sync);
-    s->psi_sync = f->heading.psi;
+        c->tilt.x[i] = x[i];
+    c->heading.psi = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
+    memcpy(s->x_sync, c->tilt.x, sizeof s->x_sync);
+    s->psi_sync = c->heading.psi;
 }
 
 /* The accelerometer's variance for this sample (ACC_ADAPT, REST_ACC). */
-static void acc_variance(const HuspFusion *f, const float a[3], const float w[3], float var[3])
+static void acc_variance(const HuspImproved *s, const HuspFusionParams *p, const float a[3],
+                         const float w[3], float var[3])
 {
-    const HuspImproved *s = &f->imp;
     for (int i = 0; i < 3; i++)
-        var[i] = f->params.acc_var[i];
+        var[i] = p->acc_var[i];
     if ((s->p.features & HUSP_IMP_ACC_ADAPT) && !((s->p.features & HUSP_IMP_REST_ACC) && s->rest)) {
-        const float dn = husp_vec3_norm(a) - f->params.gravity;
+        const float dn = husp_vec3_norm(a) - p->gravity;
         const float extra = sq(s->p.acc_sd_min) + sq(s->p.acc_k_norm * dn) +
                             sq(s->p.acc_k_gyro) * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
         for (int i = 0; i < 3; i++)
@@ -303,40 +311,37 @@ static void acc_variance(const HuspFusion *f, const float a[3], const float w[3]
     }
 }
 
-/* ACC_LPF: the accelerometer low-passed in the gyro-only frame I and turned back into b.
- * G (I -> b) follows the gyro exactly (G' = M G) and is never corrected, so gravity is
- * nearly constant in I while a hand's back-and-forth accelerations average out. */
+/* ACC_LPF: the accelerometer low-passed in the gyro-only frame I (which turns with the probe
+ * but is never corrected) and turned back into b. Kept in b directly: with G (I -> b)
+ * following the gyro, G' = M G, the low-pass in I read in b is l' = M l + k (a - M l), so
+ * one matrix-vector product a step replaces G's 3x3 product and re-orthonormalisation
+ * (the same numbers, a fraction of the cost: docs/firmware.md, cost). Gravity is nearly
+ * constant in I while a hand's back-and-forth accelerations average out there. */
 static void acc_lowpass(HuspImproved *s, const float M[9], const float a[3], float dt,
                         float out[3])
 {
     if (!s->g_valid) {
-        for (int i = 0; i < 9; i++)
-            s->G[i] = (i % 4 == 0) ? 1.0f : 0.0f;
-        memcpy(s->a_i, a, sizeof s->a_i);
+        memcpy(s->a_lp_b, a, sizeof s->a_lp_b);
         s->g_valid = 1;
     } else {
-        float Gn[9];
-        husp_mat3_mul(M, s->G, Gn);
-        memcpy(s->G, Gn, sizeof Gn);
-        orthonormalise(s->G);
+        float r[3];
+        husp_mat3_mul_vec(M, s->a_lp_b, r);
+        memcpy(s->a_lp_b, r, sizeof r);
     }
-    float ai[3];
-    husp_mat3_tmul_vec(s->G, a, ai);
-    const float k = dt / (s->p.acc_lpf_tau + dt);
+    const float k = step_coef(s, dt)->lpf;
     for (int i = 0; i < 3; i++)
-        s->a_i[i] += k * (ai[i] - s->a_i[i]);
-    husp_mat3_mul_vec(s->G, s->a_i, out);
+        s->a_lp_b[i] += k * (a[i] - s->a_lp_b[i]);
+    memcpy(out, s->a_lp_b, sizeof s->a_lp_b);
 }
 
 /* The full-attitude propagation (EXACT). */
-static uint32_t step_exact(HuspFusion *f, const float w[3], const float gvar[3],
-                           const float hvar[3], const float a[3],
-                           bool acc_ok, const float m[3], bool mag_ok, float dt)
+static uint32_t step_exact(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                           const float w[3], const float gvar[3], const float hvar[3],
+                           const float a[3], bool acc_ok, const float m[3], bool mag_ok,
+                           float dt)
 {
-    const HuspFusionParams *p = &f->params;
-    HuspImproved *s = &f->imp;
     uint32_t fl = 0;
-    sync_attitude(f);
+    sync_attitude(s, c);
 
     /* Prediction: E' = M E, exactly; the tilt covariance by M, the heading's by the rate
      * noise about the vertical (x . w: bounded at any attitude), the yaw-rate bias. */
@@ -344,87 +349,87 @@ static uint32_t step_exact(HuspFusion *f, const float w[3], const float gvar[3],
     step_rotation(w, dt, M);
     husp_mat3_mul(M, s->E, En);
     memcpy(s->E, En, sizeof En);
-    tilt_cov_predict(&f->tilt, M, w, dt, gvar);
-    turn_yaw(s->E, -f->heading.bias * dt);
+    tilt_cov_predict(&c->tilt, M, dt, gvar);
+    turn_yaw(s->E, -c->heading.bias * dt);
     orthonormalise(s->E);
-    const float *x = f->tilt.x;
+    const float *x = c->tilt.x;
     float rate_var = x[0] * x[0] * hvar[0] + x[1] * x[1] * hvar[1] + x[2] * x[2] * hvar[2];
     if (s->p.features & HUSP_IMP_MAG_HEADING)
         rate_var += sq(s->p.yaw_rate_sd);
     {
-        const float p00 = f->heading.P[0], p01 = f->heading.P[1], p11 = f->heading.P[3];
-        f->heading.P[0] = p00 - 2.0f * dt * p01 + dt * dt * p11 + rate_var * dt * dt;
-        f->heading.P[1] = f->heading.P[2] = p01 - dt * p11;
-        f->heading.P[3] = p11 + p->bias_var_rate * dt;
+        const float p00 = c->heading.P[0], p01 = c->heading.P[1], p11 = c->heading.P[3];
+        c->heading.P[0] = p00 - 2.0f * dt * p01 + dt * dt * p11 + rate_var * dt * dt;
+        c->heading.P[1] = c->heading.P[2] = p01 - dt * p11;
+        c->heading.P[3] = p11 + p->bias_var_rate * dt;
     }
     float xe[3] = {s->E[2], s->E[5], s->E[8]};
-    memcpy(f->tilt.x, xe, sizeof xe);
-    f->yaw_rate = husp_vec3_dot(xe, w);
+    memcpy(c->tilt.x, xe, sizeof xe);
+    c->yaw_rate = husp_vec3_dot(xe, w);
 
     /* Tilt correction; E turned onto the corrected x. */
     if (acc_ok) {
         float var[3], af[3];
-        acc_variance(f, a, w, var);
-        const float r = rate_scale(&s->p, dt);
+        acc_variance(s, p, a, w, var);
+        const float r = step_coef(s, dt)->rate_scale;
         var[0] *= r, var[1] *= r, var[2] *= r;
         if (s->p.features & HUSP_IMP_ACC_LPF)
             acc_lowpass(s, M, a, dt, af);
         else
             memcpy(af, a, sizeof af);
-        if (husp_tilt_correct(&f->tilt, af, p->gravity, var))
-            turn_onto(s->E, xe, f->tilt.x);
+        /* x's direction is all turn_onto uses; publish_attitude writes a unit x from E */
+        if (husp_tilt_correct_unnormalised(&c->tilt, af, p->gravity, var))
+            turn_onto(s->E, xe, c->tilt.x);
         else
             fl |= HUSP_FLAG_NUMERIC;
     }
-    f->gimbal = sqrtf(s->E[5] * s->E[5] + s->E[8] * s->E[8]) < p->gimbal_cos;
-    if (f->gimbal)
+    /* cos(pitch)^2 against gimbal_cos^2 (both >= 0): no sqrtf */
+    c->gimbal = s->E[5] * s->E[5] + s->E[8] * s->E[8] < p->gimbal_cos * p->gimbal_cos;
+    if (c->gimbal)
         fl |= HUSP_FLAG_GIMBAL; /* reported only: the heading stays defined here */
 
     /* Heading correction about the vertical. */
-    if (mag_ok && f->learn_remaining == 0) {
+    if (mag_ok && c->learn_remaining == 0) {
         const float xd[3] = {s->E[2], s->E[5], s->E[8]};
         s->mag_disturbed = (s->p.features & HUSP_IMP_MAG_GATE) &&
-                           field_disturbed(&s->p, m, xd, f->ref_field);
+                           field_disturbed(s, m, xd, c->ref_field);
         if (s->mag_disturbed) {
             fl |= HUSP_FLAG_IMP_MAG_DISTURBED;
         } else if (s->p.features & HUSP_IMP_MAG_HEADING) {
             float nu, h2;
-            if (heading_innovation(s->E, m, f->ref_field, &nu, &h2)) {
+            if (heading_innovation(s->E, m, c->ref_field, &nu, &h2)) {
                 const float var = ((p->mag_var[0] + p->mag_var[1]) * 0.5f / h2 +
                                    sq(s->p.heading_sd)) *
-                                  rate_scale(&s->p, dt);
-                turn_yaw(s->E, heading_correct_scalar(&f->heading, nu, var));
+                                  step_coef(s, dt)->rate_scale;
+                turn_yaw(s->E, heading_correct_scalar(&c->heading, nu, var));
             }
         } else {
             /* the paper's 3-axis correction (eq. 21-22), applied as a turn about the vertical */
             const float psi0 = husp_wrap_pi(atan2f(s->E[1], s->E[0]));
-            HuspHeadingEkf h = f->heading;
+            HuspHeadingEkf h = c->heading;
             h.psi = psi0;
-            if (husp_heading_correct(&h, xd, m, f->ref_field, p->mag_var)) {
+            if (husp_heading_correct(&h, xd, m, c->ref_field, p->mag_var)) {
                 turn_yaw(s->E, husp_wrap_pi(h.psi - psi0));
-                h.psi = f->heading.psi;
-                f->heading = h;
+                h.psi = c->heading.psi;
+                c->heading = h;
             } else {
                 fl |= HUSP_FLAG_NUMERIC;
             }
         }
     }
-    publish_attitude(f);
+    publish_attitude(s, c);
     return fl;
 }
 
-bool husp_improved_replaces_steps(const HuspFusion *f)
+bool husp_improved_replaces_steps(const HuspImproved *s, int32_t variant)
 {
-    return f->params.variant == HUSP_VARIANT_IMPROVED && (f->imp.p.features & HUSP_IMP_EXACT);
+    return variant == HUSP_VARIANT_IMPROVED && (s->p.features & HUSP_IMP_EXACT);
 }
 
 /* The rate the filters see (bias-corrected) and the gyro variances for the tilt (gvar, with
  * GYRO_ERR's floor) and the heading (hvar). */
-static void body_rate(const HuspFusion *f, const float gyr[3], bool gyro_ok, float dt,
-                      float w[3], float gvar[3], float hvar[3])
+static void body_rate(HuspImproved *s, const HuspFusionParams *p, const float gyr[3],
+                      bool gyro_ok, float dt, float w[3], float gvar[3], float hvar[3])
 {
-    const HuspFusionParams *p = &f->params;
-    const HuspImproved *s = &f->imp;
     if (!gyro_ok) {
         const float r2 = p->gyro_range * p->gyro_range;
         for (int i = 0; i < 3; i++)
@@ -441,92 +446,92 @@ static void body_rate(const HuspFusion *f, const float gyr[3], bool gyro_ok, flo
         for (int i = 0; i < 3; i++)
             gvar[i] += extra;
     }
-    const float r = rate_scale(&s->p, dt);
+    const float r = step_coef(s, dt)->rate_scale;
     for (int i = 0; i < 3; i++)
         gvar[i] *= r, hvar[i] *= r;
 }
 
-/* MIDSTAMP: v turned by the second half of the step's rotation (or copied). */
-static void to_interval_end(const HuspImproved *s, const float w[3], float dt, const float v[3],
-                            bool ok, float out[3])
+/* MIDSTAMP: the second half of the step's rotation, t = w dt / 2, and its Rodrigues
+ * coefficients, computed once for both vectors. */
+typedef struct {
+    float t[3], A, C;
+    bool on;
+} HalfStep;
+
+static HalfStep half_step(const HuspImproved *s, const float w[3], float dt)
 {
-    if (!ok || !(s->p.features & HUSP_IMP_MIDSTAMP)) {
+    HalfStep h = {.on = (s->p.features & HUSP_IMP_MIDSTAMP) != 0};
+    if (h.on) {
+        const float k = 0.5f * dt;
+        h.t[0] = w[0] * k, h.t[1] = w[1] * k, h.t[2] = w[2] * k;
+        rotation_coefficients(h.t[0] * h.t[0] + h.t[1] * h.t[1] + h.t[2] * h.t[2], &h.A, &h.C);
+    }
+    return h;
+}
+
+/* v turned to the interval's end (or copied): exp(-[t]x) v = v - A (t x v) + C t x (t x v),
+ * on the vector itself (no matrix). */
+static void to_interval_end(const HalfStep *h, const float v[3], bool ok, float out[3])
+{
+    if (!ok || !h->on) {
         for (int i = 0; i < 3; i++)
             out[i] = ok ? v[i] : 0.0f;
         return;
     }
-    float Mh[9];
-    step_rotation(w, 0.5f * dt, Mh);
-    husp_mat3_mul_vec(Mh, v, out);
+    float tv[3], ttv[3];
+    husp_vec3_cross(h->t, v, tv);
+    husp_vec3_cross(h->t, tv, ttv);
+    for (int i = 0; i < 3; i++)
+        out[i] = v[i] - h->A * tv[i] + h->C * ttv[i];
 }
 
-uint32_t husp_improved_inputs(HuspFusion *f, const float gyr[3], bool gyro_ok,
-                              const float acc[3], bool acc_ok, const float mag[3], bool mag_ok,
-                              float dt, float gyr_out[3], float acc_out[3], float mag_out[3])
+uint32_t husp_improved_inputs(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                              const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                              const float mag[3], bool mag_ok, float dt, float gyr_out[3],
+                              float acc_out[3], float mag_out[3])
 {
-    HuspImproved *s = &f->imp;
-    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &f->heading.bias);
+    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &c->heading.bias);
     float w[3], gvar[3], hvar[3];
-    body_rate(f, gyr, gyro_ok, dt, w, gvar, hvar); /* w = 0 without a usable gyro */
+    body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar); /* w = 0 without a usable gyro */
     for (int i = 0; i < 3; i++)
         gyr_out[i] = gyro_ok ? w[i] : gyr[i]; /* a bad sample: the paper's step judges it */
-    to_interval_end(s, w, dt, acc, acc_ok, acc_out);
-    to_interval_end(s, w, dt, mag, mag_ok, mag_out);
+    const HalfStep hs = half_step(s, w, dt);
+    to_interval_end(&hs, acc, acc_ok, acc_out);
+    to_interval_end(&hs, mag, mag_ok, mag_out);
     if (s->rest)
         s->n_rest++;
     return s->rest ? HUSP_FLAG_IMP_REST : 0u;
 }
 
-uint32_t husp_improved_step(HuspFusion *f, const float gyr[3], bool gyro_ok, const float acc[3],
-                            bool acc_ok, const float mag[3], bool mag_ok, float dt)
+uint32_t husp_improved_step(HuspImproved *s, HuspDualState *c, const HuspFusionParams *p,
+                            const float gyr[3], bool gyro_ok, const float acc[3], bool acc_ok,
+                            const float mag[3], bool mag_ok, float dt)
 {
-    HuspImproved *s = &f->imp;
     uint32_t fl = 0;
-    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &f->heading.bias);
+    rest_step(s, gyr, gyro_ok, acc, acc_ok, dt, &c->heading.bias);
     if (s->rest)
         fl |= HUSP_FLAG_IMP_REST, s->n_rest++;
     float w[3], gvar[3], hvar[3], a[3], m[3];
-    body_rate(f, gyr, gyro_ok, dt, w, gvar, hvar);
-    to_interval_end(s, w, dt, acc, acc_ok, a);
-    to_interval_end(s, w, dt, mag, mag_ok, m);
-    fl |= step_exact(f, w, gvar, hvar, a, acc_ok, m, mag_ok, dt);
+    body_rate(s, p, gyr, gyro_ok, dt, w, gvar, hvar);
+    const HalfStep hs = half_step(s, w, dt);
+    to_interval_end(&hs, acc, acc_ok, a);
+    to_interval_end(&hs, mag, mag_ok, m);
+    fl |= step_exact(s, c, p, w, gvar, hvar, a, acc_ok, m, mag_ok, dt);
     if (fl & HUSP_FLAG_IMP_MAG_DISTURBED)
         s->n_mag_disturbed++;
     return fl;
 }
 
-uint32_t husp_improved_run(const HuspFusionParams *p, const HuspImprovedParams *ip, size_t n,
-                           const float *gyr, const float *acc, const float *mag, const float *dt,
-                           size_t n_dt, float *euler_out, float *bias_out, uint32_t *flags_out)
+void husp_improved_gyro_bias(const HuspImproved *s, const HuspDualState *c, float bias[3])
 {
-    if (!p || !gyr || !acc || !dt || (n_dt != 1 && n_dt != n))
-        return HUSP_FLAG_BAD_ARG;
-    HuspFusionParams q = *p;
-    q.variant = HUSP_VARIANT_IMPROVED;
-    HuspFusion f;
-    husp_fusion_init(&f, &q);
-    if (ip)
-        husp_improved_init(&f.imp, ip);
-    uint32_t all = 0;
-    for (size_t k = 0; k < n; k++) {
-        const uint32_t fl = husp_fusion_update(&f, &gyr[3 * k], &acc[3 * k],
-                                               mag ? &mag[3 * k] : NULL, dt[n_dt == 1 ? 0 : k]);
-        all |= fl;
-        if (flags_out)
-            flags_out[k] = fl;
-        if (euler_out)
-            husp_fusion_get_euler(&f, &euler_out[3 * k]);
-        if (bias_out)
-            bias_out[k] = husp_improved_yaw_bias(&f);
-    }
-    return all;
+    const bool bias3 = (s->p.features & HUSP_IMP_BIAS3) != 0;
+    for (int i = 0; i < 3; i++)
+        bias[i] = (bias3 ? s->bias[i] : 0.0f) + c->tilt.x[i] * c->heading.bias;
 }
 
-float husp_improved_yaw_bias(const HuspFusion *f)
+float husp_improved_yaw_bias(const HuspImproved *s, const HuspDualState *c)
 {
-    const float *b = f->imp.bias;
-    const float b3 = (f->imp.p.features & HUSP_IMP_BIAS3)
-                         ? f->tilt.x[0] * b[0] + f->tilt.x[1] * b[1] + f->tilt.x[2] * b[2]
-                         : 0.0f;
-    return b3 + f->heading.bias;
+    const float *b = s->bias, *x = c->tilt.x;
+    const float b3 = (s->p.features & HUSP_IMP_BIAS3) ? x[0] * b[0] + x[1] * b[1] + x[2] * b[2] : 0.0f;
+    return b3 + c->heading.bias;
 }
