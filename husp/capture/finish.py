@@ -119,7 +119,7 @@ def finish(
         np.asarray(data.pixels[idx]),
         mats[idx] @ to_probe,
         data.stamps_s[idx] - t0,
-        idx.astype(np.int64),
+        data.source_index[idx],
     )
     out_dir = Path(out_dir)
     case = Case(

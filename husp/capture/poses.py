@@ -4,7 +4,8 @@ the host's monotonic clock as it arrives.
 - `PORT` (e.g. /dev/ttyACM0): the real probe on its serial line (husp.probe.link: the wire
   decoder, HELLO, drop counters); its ATTITUDE frames give the orientation.
 - `virtual`: the real huspd over its chip emulator (husp.probe.virtual), fed a simulator
-  motion profile (`--profile`), read on its pseudo-terminal like the real probe.
+  motion profile (`--profile`), read on its pseudo-terminal like the real probe;
+  `virtual:FILE` feeds it a motion-stream CSV (`husp sim export`).
 - `replay:FILE`: a HUSP session recording (the server recorder's JSON lines,
   husp.server.sources.load_recording), played at its recorded pace: pad position and
   orientation.
@@ -31,6 +32,7 @@ import numpy as np
 from husp.rotations import euler_zyx_to_matrix, wrap_deg
 
 RETRY_S = 0.25
+VIRTUAL_RATE_HZ = 100.0  # the virtual probe's loop rate (huspd --rate)
 
 
 class PoseError(Exception):
@@ -187,7 +189,7 @@ class VirtualPoses(SerialPoses):
     def __init__(self, profile: str | None = None, stream: Path | None = None) -> None:
         from husp.probe.virtual import VirtualProbe
 
-        self.probe = VirtualProbe(profile=profile, stream=stream, ideal=False)
+        self.probe = VirtualProbe(profile=profile, stream=stream, rate_hz=VIRTUAL_RATE_HZ)
         try:
             self.probe.start()
         except (FileNotFoundError, RuntimeError, OSError, KeyError, ValueError) as e:
@@ -270,6 +272,11 @@ def open_poses(spec: str, profile: str | None = None) -> PoseSource:
     """The source `--probe SPEC` names (not started)."""
     if spec == "virtual":
         return VirtualPoses(profile=profile)
+    if spec.startswith("virtual:"):  # a motion-stream CSV (husp sim export) for huspd
+        stream = Path(spec[len("virtual:") :])
+        if not stream.is_file():
+            raise PoseError(f"{stream}: no such motion-stream file")
+        return VirtualPoses(stream=stream)
     if spec.startswith("replay:"):
         return replay_poses(Path(spec[len("replay:") :]))
     if spec.startswith("plus:"):
