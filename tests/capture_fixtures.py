@@ -1,8 +1,10 @@
 """Helpers of the capture tests: a bundled case to film, the synthetic scanner's videos,
-running `husp capture` as a subprocess, and the true pose of a captured frame."""
+running `husp capture`, and the true pose of a captured frame."""
 
-import subprocess
+import contextlib
+import io
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +12,7 @@ import numpy as np
 from husp import REPO_ROOT
 from husp.cases import load_case
 from husp.cases.geometry import frame_probe_poses
+from husp.cli import main
 
 FPS = 30.0
 CASE_ID = "wrist-carpal-tunnel"
@@ -32,10 +35,19 @@ def capture_cmd(*args: str) -> list[str]:
     return [sys.executable, "-m", "husp.cli", "capture", *args]
 
 
-def run_capture(*args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        capture_cmd(*args), capture_output=True, text=True, timeout=timeout, cwd=REPO_ROOT
-    )
+@dataclass
+class Ran:
+    returncode: int
+    stderr: str
+
+
+def run_capture(*args: str) -> Ran:
+    """`husp capture ARGS` run in this process (the command's own entry point, its stderr
+    collected): a subprocess would spend seconds importing on a loaded machine."""
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        code = main(["capture", *args])
+    return Ran(code, err.getvalue())
 
 
 def tagged_poses(case) -> tuple[np.ndarray, np.ndarray]:

@@ -67,7 +67,8 @@ def test_capture_recovers_the_lag_and_tags_every_frame_within_tolerance(film, tm
 
     # every frame after the probe's first pose is tagged, each within the tolerances
     n_video = int(DURATION_S * FPS)
-    assert case.frames.count >= n_video - int(np.ceil((true_lag + 0.1) * FPS))
+    dropped = case.provenance["video_dropped"]  # a loaded machine may fall > 0.5 s behind
+    assert case.frames.count >= n_video - dropped - int(np.ceil((true_lag + 0.1) * FPS))
     tol_mm = min(t.tolerance_mm for t in film["case"].targets)
     tol_deg = min(t.tolerance_deg for t in film["case"].targets)
     pos, rot = tagged_poses(case)

@@ -61,7 +61,8 @@ class LagEstimate:
 
 def image_motion(frames: np.ndarray, stamps_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The images' motion signal: mean absolute grey-level change between successive frames
-    (N, H, W), stamped half-way between them. Returns (times, values), N-1 each."""
+    (N, H, W), per typical frame step, stamped half-way between them. Returns (times,
+    values)."""
     stamps_s = np.asarray(stamps_s, dtype=float)
     if len(frames) < 2:
         return np.zeros(0), np.zeros(0)
@@ -71,7 +72,11 @@ def image_motion(frames: np.ndarray, stamps_s: np.ndarray) -> tuple[np.ndarray, 
         cur = frames[i].astype(np.int16)
         values[i - 1] = float(np.abs(cur - prev).mean())
         prev = cur
-    return 0.5 * (stamps_s[1:] + stamps_s[:-1]), values
+    # per typical frame step: a frame the source dropped makes a longer step, not a spike
+    dt = np.diff(stamps_s)
+    step = float(np.median(dt)) if len(dt) else 1.0
+    ok = dt > 1e-6
+    return (0.5 * (stamps_s[1:] + stamps_s[:-1]))[ok], (values[ok] * step / dt[ok])
 
 
 def angular_speed(

@@ -65,8 +65,9 @@ def record(
     part: PartWriter,
     region: Region | None = None,
     duration_s: float | None = None,
-    out: TextIO = sys.stderr,
+    out: TextIO | None = None,
 ) -> RecordResult:
+    out = out or sys.stderr
     res = RecordResult()
     rate = Rate()
     poses.start()

@@ -9,8 +9,9 @@
 - a folder of stills with a timestamp table (video_stills.py).
 
 Every source runs in its own thread and stamps each frame with the host's monotonic clock
-(`time.monotonic()`) as it arrives. A source that fails to open raises VideoError with a
-clear message; one that fails mid-way ends with `state = "lost"` and `detail` saying why.
+(`time.monotonic()`): a device's as it arrives, a recorded stream's when it is due. A
+source that fails to open raises VideoError with a clear message; one that fails mid-way
+ends with `state = "lost"` and `detail` saying why.
 """
 
 from __future__ import annotations
@@ -109,9 +110,14 @@ class VideoSource:
 
 
 class PacedPlayer:
-    """Paces a recorded stream on the host clock: frame times (s from its start) become
-    waits, and a frame whose time has passed by more than a frame period is dropped (as a
-    live source would lose it) and counted."""
+    """Plays a recorded stream (a file, a cine, stills) live on the host clock: each frame
+    waits until its time (s from the stream's start) has come, and is stamped with that
+    host time, as a grabber would deliver it (the decoder's own delays, which a busy
+    machine makes uneven, are not the scanner's). A frame more than MAX_LATE_S late is
+    dropped and counted, so that a machine that cannot keep up catches up.
+    Not live: as fast as it decodes, stamped all the same."""
+
+    MAX_LATE_S = 0.5
 
     def __init__(self, source: VideoSource) -> None:
         self.source = source
@@ -127,14 +133,15 @@ class PacedPlayer:
         wait = self.start + t_s - time.monotonic()
         if wait > 0:
             return not self.source._stop.wait(wait)
-        if -wait > self.source.frame_period_s:
+        if -wait > self.MAX_LATE_S:
             self.source.dropped += 1
             return False
         return not self.source._stop.is_set()
 
-    def stamp(self, t_s: float) -> float | None:
-        """The host time a frame at `t_s` is given: None (now, as it arrives) when live."""
-        return None if self.source.live or self.start is None else self.start + t_s
+    def stamp(self, t_s: float) -> float:
+        """The host time the frame at `t_s` is due."""
+        assert self.start is not None
+        return self.start + t_s
 
 
 def open_video(spec: str, live: bool = True) -> VideoSource:
