@@ -1,9 +1,10 @@
 """Finishing a capture: the part folder in, the lag found (or given), the case written.
 
 Each frame is tagged with the pose at its host stamp minus the video's lag (the pose track
-interpolated there); a frame with no pose at that time (before the first pose, after the
-last, in a gap when the probe was away) stays untagged: it is not put into the case (it has
-no place to be shown), it is counted and its stretch marked in the case's provenance
+interpolated there; a probe's poses are first restamped on its own clock, see
+husp.capture.clocks). A frame with no pose at that time (before the first pose, after the
+last, in a gap when the probe was away) stays untagged: it is not put into the case (it
+has no place to be shown), it is counted and its stretch marked in the case's provenance
 (`capture.untagged`), and the part folder, which keeps it, is kept. When the streams
 cannot be aligned and no `--lag-ms` is given, no frame is tagged and no case is written:
 the part folder keeps everything for a second `--finish` with a lag.
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from husp.capture.calibration import LagEstimate, angular_speed, estimate_lag, image_motion
+from husp.capture.clocks import restamp_on_probe_clock
 from husp.capture.part import PartData
 from husp.capture.track import PoseTrack
 from husp.cases.format import Case, Frames, Teaching, save_case
@@ -93,7 +95,7 @@ def finish(
     title: str | None = None,
     keep_part: bool = False,
 ) -> FinishResult:
-    track = PoseTrack(data.poses)
+    track = PoseTrack(restamp_on_probe_clock(data.poses))
     period = float(data.meta.get("frame_period_s") or 1 / 30)
     lag = measure_lag(data, track, period)
     applied = lag_ms / 1e3 if lag_ms is not None else (lag.lag_s if lag.aligned else None)

@@ -6,7 +6,7 @@ the capture is stopped (Ctrl+C), crashes, or loses a source. `CASE_DIR.part/` ho
 - `frames.jsonl`: one line per frame: host time `t` (s, monotonic), the source's frame
   number `n`;
 - `poses.jsonl`: one line per pose: host time `t`, `m` the 16 numbers (row-major) of
-  T_R<-b, the probe in the recording frame;
+  T_R<-b, the probe in the recording frame, and for a probe `tp` its own clock (s);
 - `events.jsonl`: what happened: a source lost or back, the stop and why.
 
 Every file is append-only; a reader takes the whole lines and whole frames there are, so a
@@ -70,7 +70,10 @@ class PartWriter:
 
     def pose(self, s: PoseSample) -> None:
         m = [round(float(v), 6) for v in np.asarray(s.probe_to_recording).ravel()]
-        self._pose_lines.write(json.dumps({"t": round(s.t_host_s, 6), "m": m}) + "\n")
+        row = {"t": round(s.t_host_s, 6), "m": m}
+        if s.t_probe_s is not None:
+            row["tp"] = round(s.t_probe_s, 6)
+        self._pose_lines.write(json.dumps(row) + "\n")
         self.poses += 1
 
     def event(self, t_host_s: float, what: str, detail: str = "") -> None:
@@ -140,7 +143,8 @@ def read_part(folder: Path) -> PartData:
         )
     poses = []
     for row in _lines(folder / "poses.jsonl"):
-        poses.append(PoseSample(float(row["t"]), np.asarray(row["m"], float).reshape(4, 4)))
+        m = np.asarray(row["m"], float).reshape(4, 4)
+        poses.append(PoseSample(float(row["t"]), m, row.get("tp")))
     return PartData(
         folder,
         meta,

@@ -32,6 +32,7 @@ import numpy as np
 from husp.rotations import euler_zyx_to_matrix, wrap_deg
 
 RETRY_S = 0.25
+SILENT_S = 0.5  # a probe that sends nothing for this long is lost
 VIRTUAL_RATE_HZ = 100.0  # the virtual probe's loop rate (huspd --rate)
 
 
@@ -43,6 +44,7 @@ class PoseError(Exception):
 class PoseSample:
     t_host_s: float
     probe_to_recording: np.ndarray  # (4, 4) T_R<-b: the probe frame in the recording frame
+    t_probe_s: float | None = None  # the probe's own clock (ATTITUDE t_us), when it has one
 
 
 def pose_matrix(x_mm: float, y_mm: float, roll: float, pitch: float, yaw: float) -> np.ndarray:
@@ -95,9 +97,9 @@ class PoseSource:
     def _close(self) -> None:
         pass
 
-    def _add(self, t_host_s: float, matrix: np.ndarray) -> None:
+    def _add(self, t_host_s: float, matrix: np.ndarray, t_probe_s: float | None = None) -> None:
         with self._lock:
-            self._new.append(PoseSample(t_host_s, matrix))
+            self._new.append(PoseSample(t_host_s, matrix, t_probe_s))
             self.count += 1
         self.first.set()
 
@@ -137,6 +139,7 @@ class SerialPoses(PoseSource):
         from husp.probe.link import ProbeLink
 
         link = self._link
+        last = time.monotonic()
         while not self._stop.is_set():
             try:
                 if link is None:
@@ -153,7 +156,11 @@ class SerialPoses(PoseSource):
                 self._stop.wait(RETRY_S)
                 continue
             now = time.monotonic()  # one stamp per read: the frames arrived together
+            if not msgs and self.state == "connected" and now - last > SILENT_S:
+                # a hung-up pty or a stalled USB link may read as silence, not as an error
+                self.state, self.detail = "lost", f"no frame for {SILENT_S:g} s"
             for m in msgs:
+                last = now
                 if isinstance(m, wire.Attitude) and _finite(m.roll, m.pitch, m.yaw):
                     yaw = math.degrees(m.yaw)
                     if self._yaw0 is None:
@@ -166,7 +173,7 @@ class SerialPoses(PoseSource):
                         math.degrees(m.pitch),
                         float(wrap_deg(yaw - self._yaw0)),
                     )
-                    self._add(now, matrix)
+                    self._add(now, matrix, m.t_us * 1e-6)
 
     @property
     def link_drops(self) -> int:
