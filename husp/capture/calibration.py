@@ -5,7 +5,8 @@ the same host clock, resampled on a common fine grid, normalised, and compared a
 candidate lag; a coarse search at the frame period, then a fine one at 1 ms around the best
 lag. PLUS compares positions (a line's depth against the tracker's position); a HUSP probe
 reports orientation, so the signals here are speeds: the images' frame-to-frame change
-against the probe's angular-rate magnitude, during a deliberate wiggle. The score is the
+against the probe's angular-rate magnitude as the image plane feels it (the mean speed of
+the plane's points, plane_speed), during a deliberate wiggle. The score is the
 normalised cross-correlation (Pearson r over the overlap), and the peak is refined to a
 sub-sample lag by a parabola through it and its neighbours.
 
@@ -23,8 +24,7 @@ MAX_LAG_S = 1.0  # searched both ways (a frame grabber and USB add tens to hundr
 FINE_STEP_S = 0.001
 GRID_STEP_S = 0.002  # the common grid both signals are resampled on
 MIN_CORRELATION = 0.5  # below this the peak is not trusted
-MIN_SHARPNESS = 0.15  # the peak must stand this far above the best lag away from it
-SIDE_LOBE_S = 0.2  # "away from the peak" = further than this
+MIN_SHARPNESS = 0.1  # the peak must stand this far above the best rival peak
 
 
 @dataclass
@@ -33,7 +33,7 @@ class LagEstimate:
 
     lag_s: float | None
     correlation: float  # Pearson r at the peak (1 = identical shape)
-    sharpness: float  # peak r minus the best r further than SIDE_LOBE_S from it
+    sharpness: float  # peak r minus the best rival peak's (outside the main lobe)
     aligned: bool
     reason: str  # why it cannot align ('' when aligned)
     video_samples: int = 0
@@ -79,22 +79,31 @@ def image_motion(frames: np.ndarray, stamps_s: np.ndarray) -> tuple[np.ndarray, 
     return (0.5 * (stamps_s[1:] + stamps_s[:-1]))[ok], (values[ok] * step / dt[ok])
 
 
-def angular_speed(
-    rotations: np.ndarray, stamps_s: np.ndarray, smooth_s: float = 0.0
+def plane_speed(
+    matrices: np.ndarray,
+    stamps_s: np.ndarray,
+    width_mm: float,
+    depth_mm: float,
+    smooth_s: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The probe's motion signal: the angle between successive orientations (N, 3, 3) over
-    the time between them (rad/s), stamped half-way. The orientations should be on a
-    uniform grid (PoseTrack.at): a host stamp's jitter would otherwise turn two poses that
-    arrived in one read into a spike. `smooth_s`: a moving average over that long (the
-    frame period, so that it matches the frame-to-frame change, which averages too)."""
+    """The probe's motion signal: how fast the image plane moves, the mean speed (mm/s) of
+    a grid of points over the image (width x depth, in the probe frame) between successive
+    poses T_R<-b (N, 4, 4), stamped half-way. It is the probe's angular rate (and its
+    slide) weighted as the image feels it: a tilt moves the deep part of the image most,
+    a turn about the beam its sides. The poses should be on a uniform grid (PoseTrack.at):
+    a host stamp's jitter would otherwise turn two poses that arrived in one read into a
+    spike. `smooth_s`: a moving average over that long (the frame period, so that it
+    averages as the frame-to-frame change does)."""
     stamps_s = np.asarray(stamps_s, dtype=float)
-    if len(rotations) < 2:
+    if len(matrices) < 2:
         return np.zeros(0), np.zeros(0)
-    rel = np.einsum("nji,njk->nik", rotations[:-1], rotations[1:])  # R_{i-1}^T R_i
-    cos = np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0)
+    yy, zz = np.meshgrid(np.linspace(-width_mm / 2, width_mm / 2, 9), np.linspace(0, depth_mm, 9))
+    pts = np.stack([np.zeros(yy.size), yy.ravel(), zz.ravel(), np.ones(yy.size)], axis=1)
+    moved = np.einsum("nij,pj->npi", matrices[:, :3, :], pts)  # (N, P, 3) in R
+    step = np.linalg.norm(np.diff(moved, axis=0), axis=2).mean(axis=1)
     dt = np.diff(stamps_s)
     ok = dt > 1e-6
-    t, v = (0.5 * (stamps_s[1:] + stamps_s[:-1]))[ok], np.arccos(cos)[ok] / dt[ok]
+    t, v = (0.5 * (stamps_s[1:] + stamps_s[:-1]))[ok], step[ok] / dt[ok]
     if smooth_s > 0 and len(v) > 2:
         k = max(int(round(smooth_s / float(np.median(np.diff(t))))), 1)
         v = np.convolve(v, np.ones(k) / k, mode="same")
@@ -121,6 +130,20 @@ def _correlation(grid: np.ndarray, video: np.ndarray, pt: np.ndarray, pv: np.nda
     b = b - b.mean()
     den = float(np.sqrt((a * a).sum() * (b * b).sum()))
     return float((a * b).sum() / den) if den > 1e-12 else -1.0
+
+
+def _side_lobe(scores: np.ndarray, best: int) -> float:
+    """The highest score outside the main lobe (the run around the peak where the scores
+    fall away from it on both sides): the best rival lag, whose height says how much the
+    peak can be trusted. -1 when there is none."""
+    lo = best
+    while lo > 0 and scores[lo - 1] <= scores[lo]:
+        lo -= 1
+    hi = best
+    while hi < len(scores) - 1 and scores[hi + 1] <= scores[hi]:
+        hi += 1
+    rest = np.concatenate([scores[:lo], scores[hi + 1 :]])
+    return float(rest.max()) if len(rest) else -1.0
 
 
 def estimate_lag(
@@ -162,8 +185,7 @@ def estimate_lag(
         if den < 0:
             lag += float(np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5)) * FINE_STEP_S
     peak = float(fine_scores[k])
-    away = np.abs(coarse - lag) > SIDE_LOBE_S
-    side = float(scores[away].max()) if away.any() else -1.0
+    side = _side_lobe(scores, best)
     sharpness = peak - side
     if peak < MIN_CORRELATION:
         return refuse(
@@ -174,8 +196,8 @@ def estimate_lag(
         )
     if sharpness < MIN_SHARPNESS:
         return refuse(
-            f"the correlation peak is not sharp (it stands {sharpness:.2f} above the best "
-            f"lag {SIDE_LOBE_S * 1e3:.0f} ms away, need {MIN_SHARPNESS}); wiggle irregularly",
+            f"the correlation peak is not sharp (it stands {sharpness:.2f} above the next "
+            f"peak, need {MIN_SHARPNESS}); wiggle irregularly, not in a steady rhythm",
             peak,
             sharpness,
         )

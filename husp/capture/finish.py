@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from husp.capture.calibration import LagEstimate, angular_speed, estimate_lag, image_motion
+from husp.capture.calibration import LagEstimate, estimate_lag, image_motion, plane_speed
 from husp.capture.clocks import restamp_on_probe_clock
 from husp.capture.part import PartData
 from husp.capture.track import PoseTrack
@@ -54,13 +54,18 @@ class FinishResult:
         }
 
 
-def measure_lag(data: PartData, track: PoseTrack, frame_period_s: float) -> LagEstimate:
+def measure_lag(
+    data: PartData, track: PoseTrack, frame_period_s: float, mm_per_px: float
+) -> LagEstimate:
     vt, vv = image_motion(data.pixels, data.stamps_s)
     pt, pv = np.zeros(0), np.zeros(0)
     if len(track) >= 2:  # the orientation on a uniform grid, then its rate
         grid = np.arange(track.times[0], track.times[-1], PROBE_GRID_S)
         mats, valid = track.at(grid)
-        pt, pv = angular_speed(mats[valid, :3, :3], grid[valid], smooth_s=frame_period_s)
+        h, w = data.pixels.shape[1:]
+        pt, pv = plane_speed(
+            mats[valid], grid[valid], (w - 1) * mm_per_px, (h - 1) * mm_per_px, frame_period_s
+        )
     return estimate_lag(vt, vv, pt, pv, frame_period_s)
 
 
@@ -97,7 +102,7 @@ def finish(
 ) -> FinishResult:
     track = PoseTrack(restamp_on_probe_clock(data.poses))
     period = float(data.meta.get("frame_period_s") or 1 / 30)
-    lag = measure_lag(data, track, period)
+    lag = measure_lag(data, track, period, mm_per_px)
     applied = lag_ms / 1e3 if lag_ms is not None else (lag.lag_s if lag.aligned else None)
     res = FinishResult(lag, applied, mm_per_px=mm_per_px)
     n = len(data.stamps_s)
