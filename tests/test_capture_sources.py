@@ -126,3 +126,24 @@ def test_the_temporal_calibration_refuses_signals_that_do_not_match():
     assert "do not match" in est.reason or "not sharp" in est.reason
     flat = estimate_lag(video_t, np.ones(len(video_t)), probe_t, _speed_like(probe_t, 2), 1 / 30)
     assert not flat.aligned and "do not change" in flat.reason
+
+
+def test_a_plus_sequence_gives_its_transforms_as_poses_at_its_times(shared):
+    from husp.capture.poses import PoseError, open_poses
+
+    plus = shared("data", "plus", "TestImages")
+    src = open_poses(f"plus:{plus / 'SpinePhantomFreehand.igs.mha'}").start()
+    got = []
+    end = time.monotonic() + 20
+    while src.state != "ended" and time.monotonic() < end:
+        time.sleep(0.05)
+        got += src.take()
+    got += src.take()
+    src.stop()
+    assert len(got) == 21 and src.kind == "plus"
+    host = np.array([s.t_host_s for s in got])
+    assert host[-1] - host[0] == pytest.approx(src.times_s[-1], abs=0.1)  # played at its pace
+    m = got[0].probe_to_recording
+    assert np.allclose(m[:3, :3] @ m[:3, :3].T, np.eye(3), atol=1e-6)  # a rigid pose
+    with pytest.raises(PoseError, match="cannot read the PLUS sequence"):
+        open_poses(f"plus:{plus / 'WaterTankBottomTranslationTrackerBuffer-trimmed.igs.mha'}")
