@@ -30,6 +30,9 @@ def film(tmp_path_factory):
     poses = wiggle(DURATION_S, seed=3)
     region = render_video(case, poses, LAG_S, d / "scan.mp4", fps=FPS)
     render_video(case, poses, LAG_S, d / "still.mp4", fps=FPS, duration_s=4.0, frozen=True)
+    render_video(case, poses, LAG_S, d / "cut.mp4", fps=FPS, duration_s=4.0, faststart=True)
+    data = (d / "cut.mp4").read_bytes()
+    (d / "cut.mp4").write_bytes(data[: len(data) // 2])  # the video goes away half-way
     write_recording(poses, d / "poses.jsonl")
     return {"dir": d, "case": case, "poses": poses, "region": region}
 
@@ -160,3 +163,19 @@ def test_ctrl_c_stops_safely_and_keeps_the_frames(film, tmp_path):
     case = load_case(out)
     assert case.provenance["stopped_by"] == "Ctrl+C"
     assert 60 <= case.frames.count < DURATION_S * FPS - 10
+
+
+def test_a_video_that_goes_away_mid_capture_keeps_what_came(film, tmp_path):
+    out = tmp_path / "cut"
+    r = run_capture(
+        "--video", str(film["dir"] / "cut.mp4"),
+        "--probe", f"replay:{film['dir'] / 'poses.jsonl'}",
+        "--out", str(out), "--depth-mm", "30", "--lag-ms", "170",
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "video lost" in r.stderr and "stopped (video lost)" in r.stderr
+    case = load_case(out)
+    assert case.provenance["stopped_by"] == "video lost"
+    (lost,) = [e for e in case.provenance["events"] if e["what"] == "video lost"]
+    assert "Invalid data" in lost["detail"]
+    assert 20 <= case.frames.count < 4.0 * FPS - 20  # the frames before the cut, tagged

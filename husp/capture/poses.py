@@ -216,7 +216,8 @@ class VirtualPoses(SerialPoses):
 
 
 class RecordedPoses(PoseSource):
-    """Poses from a file, played at their time stamps on the host clock (once)."""
+    """Poses from a file, played at their time stamps on the host clock (once), each
+    stamped with the host time it was due (as a recorded video's frames are)."""
 
     def __init__(self, label: str, times_s: np.ndarray, matrices: np.ndarray) -> None:
         super().__init__(label)
@@ -230,7 +231,7 @@ class RecordedPoses(PoseSource):
             wait = start + t - time.monotonic()
             if wait > 0 and self._stop.wait(wait):
                 return
-            self._add(time.monotonic(), m)
+            self._add(start + t, m)  # when it was due: a busy host's late wake-up is not the pose's
         self.detail = f"{len(self.times_s)} poses played"
 
 

@@ -82,6 +82,7 @@ def record(
     mask: np.ndarray | None = None
     first: list = []  # the frames before the region is known
     probe_state = poses.state
+    video_state = video.state
     next_progress = t_start + PROGRESS_EVERY_S
     try:
         while True:
@@ -100,6 +101,12 @@ def record(
                 part.pose(s)
                 res.poses += 1
             now = time.monotonic()
+            if video.state != video_state and "lost" in (video.state, video_state):
+                what = "video lost" if video.state == "lost" else "video back"
+                part.event(now, what, video.detail)
+                res.events.append(f"{what} at {now - t_start:.1f} s {video.detail}".strip())
+                out.write(f"\ncapture: {res.events[-1]}\n")
+                video_state = video.state
             if poses.state != probe_state:
                 what = f"probe {poses.state}"
                 part.event(now, what, poses.detail)
@@ -112,7 +119,7 @@ def record(
                 next_progress = now + PROGRESS_EVERY_S
             if video.finished:
                 res.stopped_by = f"video {video.state}"
-                if video.state == "lost":
+                if video.state == "lost" and video_state != "lost":  # not noted yet
                     part.event(now, "video lost", video.detail)
                     res.events.append(f"video lost at {now - t_start:.1f} s: {video.detail}")
                 break

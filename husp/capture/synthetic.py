@@ -106,9 +106,12 @@ def render_video(
     mm_per_px: float = 0.2,
     duration_s: float | None = None,
     frozen: bool = False,
+    faststart: bool = False,
 ) -> Region:
     """Encode the screen video (H.264 in mp4) of `case` along `poses`, `lag_s` late; returns
-    the image's region on the screen. `frozen`: every frame shows the first pose."""
+    the image's region on the screen. `frozen`: every frame shows the first pose.
+    `faststart`: the index at the front (so that a file cut short still opens, and fails
+    where it was cut, as a grabber that goes away does)."""
     import av
 
     from husp.cases.format import ProbeGeometry
@@ -119,7 +122,8 @@ def render_video(
     duration_s = float(poses.t_s[-1]) if duration_s is None else duration_s
     n = int(duration_s * fps)
     rate = Fraction(fps).limit_denominator(1001)
-    with av.open(str(path), "w") as out:
+    options = {"movflags": "faststart"} if faststart else {}
+    with av.open(str(path), "w", format="mp4", options=options) as out:
         stream = out.add_stream("libx264", rate=rate)
         stream.width, stream.height, stream.pix_fmt = SCREEN_W, SCREEN_H, "yuv420p"
         stream.options = {"crf": "18", "preset": "veryfast"}

@@ -101,7 +101,10 @@ class VideoSource:
 
     @property
     def finished(self) -> bool:
-        return self.state in ("ended", "lost") and self._queue.empty()
+        """The source's thread is done (the file ended or failed) and its frames taken; a
+        device that is lost and being reopened is not finished."""
+        done = self._thread is not None and not self._thread.is_alive()
+        return done and self._queue.empty()
 
     def stop(self) -> None:
         self._stop.set()
@@ -113,11 +116,12 @@ class PacedPlayer:
     """Plays a recorded stream (a file, a cine, stills) live on the host clock: each frame
     waits until its time (s from the stream's start) has come, and is stamped with that
     host time, as a grabber would deliver it (the decoder's own delays, which a busy
-    machine makes uneven, are not the scanner's). A frame more than MAX_LATE_S late is
-    dropped and counted, so that a machine that cannot keep up catches up.
+    machine makes uneven, are not the scanner's: a frame decoded late still carries the
+    time it was due). A frame more than MAX_LATE_S late is dropped and counted, so that a
+    machine that cannot keep up at all catches up.
     Not live: as fast as it decodes, stamped all the same."""
 
-    MAX_LATE_S = 0.5
+    MAX_LATE_S = 5.0
 
     def __init__(self, source: VideoSource) -> None:
         self.source = source

@@ -5,6 +5,7 @@ decoded and paced at its own frame times on the host clock (video.PacedPlayer)."
 
 from __future__ import annotations
 
+import contextlib
 import os
 from fractions import Fraction
 from pathlib import Path
@@ -30,7 +31,12 @@ def _rate(stream) -> float:
 
 
 class DeviceSource(VideoSource):
+    """A capture device. When it fails mid-way (the grabber unplugged, its USB link reset)
+    the state is 'lost' and it is opened again every RETRY_S until it is back or the
+    capture stops; the frame numbers go on from where they were."""
+
     kind = "device"
+    RETRY_S = 0.5
 
     def __init__(self, device: str) -> None:
         super().__init__(device)
@@ -40,22 +46,42 @@ class DeviceSource(VideoSource):
                 f"{device}: no such capture device (is the frame grabber plugged in? "
                 "`ls /dev/video*` lists the ones there are)"
             )
-        av = _av()
-        try:
-            self._container = av.open(device, format="v4l2")
-            self._stream = self._container.streams.video[0]
-        except (av.FFmpegError, OSError, IndexError, ValueError) as e:
-            raise VideoError(f"{device}: cannot open it as a capture device ({e})") from e
+        self._open()
         self.frame_period_s = 1.0 / _rate(self._stream)
 
+    def _open(self) -> None:
+        av = _av()
+        try:
+            self._container = av.open(self.device, format="v4l2")
+            self._stream = self._container.streams.video[0]
+        except (av.FFmpegError, OSError, IndexError, ValueError) as e:
+            raise VideoError(f"{self.device}: cannot open it as a capture device ({e})") from e
+
     def _run(self) -> None:
-        for n, frame in enumerate(self._container.decode(self._stream)):
-            if self._stop.is_set():
-                return
-            self._deliver(frame.to_ndarray(format="rgb24"), n)
+        av = _av()
+        n = 0
+        while not self._stop.is_set():
+            try:
+                for frame in self._container.decode(self._stream):
+                    if self._stop.is_set():
+                        return
+                    self.state = "running"
+                    self._deliver(frame.to_ndarray(format="rgb24"), n)
+                    n += 1
+                return  # the device ended its stream
+            except (av.FFmpegError, OSError) as e:
+                self.state, self.detail = "lost", f"{type(e).__name__}: {e}"
+                self._close()
+            while not self._stop.wait(self.RETRY_S):
+                try:
+                    self._open()
+                    break
+                except VideoError:
+                    continue
 
     def _close(self) -> None:
-        self._container.close()
+        with contextlib.suppress(Exception):
+            self._container.close()
 
 
 class FileSource(VideoSource):
