@@ -123,3 +123,29 @@ def test_the_region_is_the_textured_part_and_overlays_are_masked():
     flat = np.full((120, 160, 3), 30, np.uint8)
     with pytest.raises(ScreenError, match="no image region"):
         find_region([flat])
+
+
+def test_a_port_that_sends_no_pose_says_so_and_leaves_nothing(tmp_path, monkeypatch):
+    """A serial port (a pseudo-terminal here) where no probe speaks: a clear message after
+    the wait for the first pose, and no part folder left in the way of the next try."""
+    import os
+
+    from husp.capture import recorder
+
+    monkeypatch.setattr(recorder, "FIRST_POSE_TIMEOUT_S", 1.0)
+    video = _noise_video(tmp_path / "noise.mp4")
+    master, slave = os.openpty()
+    try:
+        _fails(
+            tmp_path, "--video", str(video), "--probe", os.ttyname(slave), "--depth-mm", "30",
+            needle="no pose within 1 s",
+        )  # fmt: skip
+    finally:
+        os.close(master)
+        os.close(slave)
+    assert not (tmp_path / "case.part").exists()
+
+
+def test_finishing_a_folder_that_is_not_a_capture_says_so(tmp_path):
+    (tmp_path / "junk").mkdir()
+    _fails(tmp_path, "--finish", str(tmp_path / "junk"), needle="not a capture part folder")

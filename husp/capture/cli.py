@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import sys
 from pathlib import Path
 
@@ -91,6 +92,9 @@ def _run(args: argparse.Namespace) -> int:
     try:
         result = record(video, poses, part, region=region, duration_s=args.duration)
     except (CaptureError, ScreenError) as e:
+        if part.frames == 0:  # nothing recorded: leave no part folder in the way
+            shutil.rmtree(part_dir, ignore_errors=True)
+            return _fail(str(e))
         return _fail(f"{e} (what was recorded is in {part_dir})")
     for e in result.events:
         print(f"capture: {e}", file=sys.stderr)

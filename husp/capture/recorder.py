@@ -71,7 +71,19 @@ def record(
     res = RecordResult()
     rate = Rate()
     poses.start()
-    if not poses.first.wait(FIRST_POSE_TIMEOUT_S):
+    end = time.monotonic() + FIRST_POSE_TIMEOUT_S
+    try:
+        while not poses.first.wait(0.1) and time.monotonic() < end and poses.state != "failed":
+            pass
+    except KeyboardInterrupt:  # Ctrl+C before anything came: nothing to keep
+        poses.first.clear()
+        res.stopped_by = "Ctrl+C"
+    if not poses.first.is_set():
+        poses.stop()
+        video.stop()
+        part.close()
+        if res.stopped_by:
+            raise CaptureError("stopped (Ctrl+C) before the first pose: nothing recorded")
         detail = poses.detail or "nothing arrived"
         raise CaptureError(
             f"{poses.label}: no pose within {FIRST_POSE_TIMEOUT_S:g} s ({detail}); "
