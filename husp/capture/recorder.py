@@ -141,11 +141,16 @@ def record(
     except KeyboardInterrupt:
         res.stopped_by = "Ctrl+C"
     finally:
-        if first:  # stopped before the region was found: find it on what there is
-            region, mask = _setup_screen([f.pixels for f in first], region, part)
-            res.frames += _write(part, first, region, mask)
         video.stop()
         poses.stop()
+        # the frames that arrived but were not written yet (a stop, or a busy host) count
+        left = video.frames(timeout=0.0) if mask is not None or first else []
+        if mask is None and (first or left):  # stopped before the region was found
+            first += left
+            region, mask = _setup_screen([f.pixels for f in first], region, part)
+            res.frames += _write(part, first, region, mask)
+        elif left:
+            res.frames += _write(part, left, region, mask)
         for s in poses.take():
             part.pose(s)
             res.poses += 1
