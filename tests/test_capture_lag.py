@@ -75,11 +75,15 @@ def test_capture_recovers_the_lag_and_tags_every_frame_within_tolerance(film, tm
     tol_mm = min(t.tolerance_mm for t in film["case"].targets)
     tol_deg = min(t.tolerance_deg for t in film["case"].targets)
     pos, rot = tagged_poses(case)
+    worst = 0.0
     for k, n in enumerate(case.frames.source_index):
         truth = film["poses"].at(n / FPS - LAG_S)
         d = np.hypot(pos[k, 0] - truth.x_mm, pos[k, 1] - truth.y_mm)
         a = float(rotation_angle_deg(rot[k], truth.rotation()))
         assert d <= tol_mm and a <= tol_deg, (k, n, d, a)
+        worst = max(worst, a)
+    # and well within them: this wiggle's frames tagged without the lag are up to ~9° off
+    assert worst <= 0.2 * tol_deg, worst
 
 
 def test_a_video_without_motion_cannot_be_aligned(film, tmp_path):

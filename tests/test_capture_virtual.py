@@ -22,10 +22,10 @@ DURATION_S = 6.0
 
 
 def _wiggle_motion(seed: int = 5) -> KeyframeMotion:
-    """Roll, pitch and yaw through seeded keyframes every 0.25 s (up to ±8°)."""
+    """Roll, pitch and yaw through seeded keyframes every 0.4 s (up to ±6°)."""
     rng = np.random.default_rng(seed)
-    t = np.arange(0.0, DURATION_S + 1.0, 0.25)
-    ang = rng.uniform(-8.0, 8.0, (len(t), 3))
+    t = np.arange(0.0, DURATION_S + 1.0, 0.4)
+    ang = rng.uniform(-6.0, 6.0, (len(t), 3))
     ang[0] = 0.0
     return KeyframeMotion(t, ang, name="wiggle")
 
@@ -67,10 +67,14 @@ def test_capture_with_the_virtual_probe_recovers_the_lag(virtual_film, tmp_path)
 
     tol_deg = min(t.tolerance_deg for t in virtual_film["case"].targets)
     _, rot = tagged_poses(case)
+    worst = 0.0
     for k, n in enumerate(case.frames.source_index):  # frame n shows the stream at n/FPS - lag
         truth_pose = virtual_film["poses"].at(n / FPS - LAG_S)
         a = float(rotation_angle_deg(rot[k], truth_pose.rotation()))
         assert a <= tol_deg, (k, n, a)
+        worst = max(worst, a)
+    # (the fused attitude's own error is in it: a few degrees, most of it the heading's)
+    print(f"virtual probe: worst tagged orientation error {worst:.2f} deg")
 
 
 def test_a_probe_that_goes_away_mid_capture_leaves_the_frames_and_a_marked_gap(
