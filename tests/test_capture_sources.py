@@ -147,3 +147,26 @@ def test_a_plus_sequence_gives_its_transforms_as_poses_at_its_times(shared):
     assert np.allclose(m[:3, :3] @ m[:3, :3].T, np.eye(3), atol=1e-6)  # a rigid pose
     with pytest.raises(PoseError, match="cannot read the PLUS sequence"):
         open_poses(f"plus:{plus / 'WaterTankBottomTranslationTrackerBuffer-trimmed.igs.mha'}")
+
+
+def test_probe_poses_are_restamped_on_the_probe_clock_without_the_lines_jitter():
+    """Arrival stamps = the probe's time + an offset + a delay that is never negative
+    (here up to 300 ms, bunched as a busy host reads); restamped, each pose is back at its
+    probe time + the offset within a millisecond, across a re-plugged probe (clock reset)."""
+    from husp.capture.clocks import restamp_on_probe_clock
+    from husp.capture.poses import PoseSample
+
+    rng = np.random.default_rng(4)
+    probe = np.concatenate([np.arange(0, 6, 0.01), np.arange(0, 3, 0.01)])  # a reset
+    offset = np.concatenate([np.full(600, 1000.0), np.full(300, 1007.5)])
+    offset += 2e-5 * np.concatenate([np.arange(600), np.arange(300)]) * 0.01  # drift
+    delay = rng.exponential(0.003, len(probe))
+    delay[200:230] += np.linspace(0.3, 0.0, 30)  # a stall: 30 poses arrive together
+    samples = [
+        PoseSample(float(h), np.eye(4), float(p))
+        for h, p in zip(probe + offset + delay, probe, strict=True)
+    ]
+    out = np.array([s.t_host_s for s in restamp_on_probe_clock(samples)])
+    assert np.abs(out - (probe + offset)).max() < 0.001
+    no_clock = [PoseSample(1.0, np.eye(4)), PoseSample(2.0, np.eye(4))]
+    assert restamp_on_probe_clock(no_clock) == no_clock

@@ -158,7 +158,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--probe",
         metavar="SPEC",
-        help="PORT (the probe's serial port), virtual, "
+        help="PORT (the probe's serial port), virtual (--profile NAME), virtual:STREAM.csv, "
         "replay:FILE (a HUSP recording) or plus:FILE (a PLUS sequence)",
     )
     p.add_argument("--out", metavar="CASE_DIR", required=True, help="the case folder to write")
