@@ -116,6 +116,8 @@ def _finish(part_dir: Path, out_dir: Path, spacing: dict, args) -> int:
         return _fail(f"{e} (the recording stays in {part_dir})")
     lag = res.lag
     print(f"capture: {len(data.stamps_s)} frames, {len(data.poses)} poses", file=sys.stderr)
+    if len(data.stamps_s) == 0:
+        return _fail(f"no frame was recorded; no case written ({part_dir} kept)", 1)
     print(f"capture: temporal calibration: {lag.text()}", file=sys.stderr)
     if args.lag_ms is not None:
         print(f"capture: lag given: {args.lag_ms:g} ms (applied)", file=sys.stderr)
