@@ -17,6 +17,8 @@ CONFIGS = {
     "BoneUltrasound_L14": "BoneUltrasound_L14_config.xml",
     "NwirePhantomFreehand": "PlusDeviceSet_NwirePhantomFreehand_vtkVolumeReconstructorTest2.xml",
 }
+# recordings whose transforms do not reach Reference: the frame they are imported in
+REFERENCE = {"Prostate10_video.igs.mhd": "Tracker", "SyntheticVideoBuffer20.igs.mha": "Tracker"}
 # file -> (frames imported, INVALID-transform frames, frames without the chain's transforms)
 EXPECTED = {
     "BoneUltrasound_L14.igs.mha": (21, 0, 0),
@@ -44,7 +46,9 @@ def test_every_shared_file_is_covered(shared):
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_imports(shared, name):
     path = shared(*PLUS, "TestImages", name)
-    case, rep = import_recording(path, _config(shared, name), progress=False)
+    case, rep = import_recording(
+        path, _config(shared, name), progress=False, reference=REFERENCE.get(name)
+    )
     n, invalid, missing = EXPECTED[name]
     assert (rep.frames_imported, rep.skipped_invalid_transform) == (n, invalid)
     assert rep.skipped_missing_transform == missing
@@ -125,7 +129,9 @@ def test_orientation_codes_are_brought_to_marker_left(shared, tmp_path, code):
     )
     (tmp_path / "o.mha").write_bytes(raw)
     stored = read_sequence_file(tmp_path / "o.mha").pixels
-    got, rep, _, _ = import_plus_sequence(tmp_path / "o.mha", progress=False)
+    got, rep, _, _ = import_plus_sequence(
+        tmp_path / "o.mha", reference_frame="Tracker", progress=False
+    )
     mf = stored[:, :, ::-1] if code[0] == "U" else stored
     mf = mf[:, ::-1, :] if code[1] == "N" else mf
     np.testing.assert_array_equal(got.pixels, mf[:, :, ::-1])

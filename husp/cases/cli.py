@@ -64,7 +64,11 @@ def _import(args: argparse.Namespace) -> int:
     from husp.cases.importers import import_recording
 
     try:
-        case, report = import_recording(args.sequence, args.config, progress=not args.quiet)
+        _check_shape_args(args)  # before the (slow) import
+        case, report = import_recording(
+            args.sequence, args.config, progress=not args.quiet, reference=args.reference
+        )
+        case = _shape_import(case, args)
         if args.volume_spacing:
             from husp.cases.reconstruct import reconstruct
 
@@ -78,6 +82,64 @@ def _import(args: argparse.Namespace) -> int:
         return 1
     print(report.text())
     print(f"wrote {args.out}")
+    return 0
+
+
+def _check_shape_args(args: argparse.Namespace) -> None:
+    from husp.cases.crop import parse_box
+    from husp.cases.placement import BODY_REGIONS, BODY_SIDES, SWEEPS
+
+    placing = [args.region, args.side, args.sweep]
+    if any(v is not None for v in placing) and any(v is None for v in placing):
+        raise CaseError("husp import", None, "--region, --side and --sweep go together")
+    for flag, value, allowed in (
+        ("--region", args.region, BODY_REGIONS),
+        ("--side", args.side, BODY_SIDES),
+        ("--sweep", args.sweep, SWEEPS),
+    ):
+        if value is not None and value.lower() not in allowed:
+            raise CaseError(flag, None, f"{value!r}: must be one of {', '.join(allowed)}")
+    if args.crop and args.crop != "auto":
+        parse_box(args.crop)
+
+
+def _shape_import(case, args: argparse.Namespace):
+    """--crop, then --region/--side/--sweep (docs/importing.md)."""
+    if args.crop:
+        from husp.cases.crop import content_box, crop_case, parse_box
+
+        box = content_box(case) if args.crop == "auto" else parse_box(args.crop)
+        case = crop_case(case, box)
+        print(f"cropped to x {box[0]}..{box[2]}, y {box[1]}..{box[3]} px")
+    if args.region is not None:
+        from husp.cases.placement import place_on_body
+
+        case = place_on_body(case, args.region, args.side, args.sweep)
+    return case
+
+
+def _export(args: argparse.Namespace) -> int:
+    from husp.cases.share import export_case
+
+    try:
+        out = export_case(args.case_dir, args.out, overwrite=args.overwrite)
+    except CaseError as e:
+        print(f"husp case export: {e}", file=sys.stderr)
+        return 1
+    print(f"wrote {out} ({out.stat().st_size} bytes)")
+    return 0
+
+
+def _import_shared(args: argparse.Namespace) -> int:
+    from husp.cases.share import import_case
+    from husp.server.cli import DEFAULT_CASES
+
+    try:
+        dest = import_case(args.file, args.library or DEFAULT_CASES, overwrite=args.overwrite)
+    except CaseError as e:
+        print(f"husp case import: {e}", file=sys.stderr)
+        return 1
+    print(f"imported into {dest}")
     return 0
 
 
@@ -142,7 +204,7 @@ def _add_recon_args(p: argparse.ArgumentParser) -> None:
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "case",
-        help="work with one case (check)",
+        help="work with one case (check, export, import)",
         description="Commands on a single case directory or archive (docs/case-format.md).",
     )
     csub = p.add_subparsers(dest="case_command", metavar="SUBCOMMAND", required=True)
@@ -154,6 +216,29 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     c.add_argument("case_dir", metavar="CASE_DIR")
     c.set_defaults(func=_check)
+    c = csub.add_parser(
+        "export",
+        help="pack a case folder into one .zip to share",
+        description="Validate CASE_DIR and pack it into one .zip file (the archive the "
+        "library reads in place); an existing FILE is kept unless --overwrite.",
+    )
+    c.add_argument("case_dir", metavar="CASE_DIR")
+    c.add_argument("--out", metavar="FILE", required=True, help="the .zip to write")
+    c.add_argument("--overwrite", action="store_true", help="replace an existing FILE")
+    c.set_defaults(func=_export)
+    c = csub.add_parser(
+        "import",
+        help="add a shared case file to a case library",
+        description="Validate FILE (a .zip or .tar of a case) and unpack it into the "
+        "library as a folder named by the case's id; a case of that id is kept unless "
+        "--overwrite.",
+    )
+    c.add_argument("file", metavar="FILE")
+    c.add_argument(
+        "--library", metavar="DIR", help="case library (default: the app's, cache/cases)"
+    )
+    c.add_argument("--overwrite", action="store_true", help="replace a case of the same id")
+    c.set_defaults(func=_import_shared)
 
     p = sub.add_parser(
         "import",
@@ -167,6 +252,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", metavar="XML", help="PLUS device-set configuration")
     p.add_argument("--out", metavar="CASE_DIR", required=True)
     p.add_argument("--overwrite", action="store_true", help="replace an existing CASE_DIR")
+    p.add_argument(
+        "--reference",
+        metavar="NAME",
+        help="the coordinate frame to place the frames in (default Reference); the error "
+        "for a recording without one lists the frames it has",
+    )
+    p.add_argument(
+        "--crop",
+        metavar="auto|X0,Y0,X1,Y1",
+        help="cut the frames to their image: auto finds the black/constant borders; or a "
+        "box in pixels (columns X0..X1-1, rows Y0..Y1-1)",
+    )
+    p.add_argument("--region", help="place on the body: wrist, forearm, thigh, groin, knee")
+    p.add_argument("--side", help="with --region: left or right")
+    p.add_argument(
+        "--sweep",
+        metavar="AXIS",
+        help="with --region: the way the probe moved: proximal, distal, medial, lateral",
+    )
     p.add_argument(
         "--volume-spacing",
         type=float,

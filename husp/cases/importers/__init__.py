@@ -6,8 +6,10 @@
 - Still images (PNG) or DICOM ultrasound with a CSV table of poses:
   `husp.cases.importers.stills`.
 
-`import_recording(path, config)` picks by file name and returns (Case, ImportReport);
-`husp import SEQUENCE [--config XML] --out CASE_DIR` writes the case.
+`import_recording(path, config, reference=None)` picks by file name and returns (Case,
+ImportReport); `coordinate_frames(path)` lists the frames a PLUS recording's transforms
+name (the `reference` an author may pick); `husp import SEQUENCE [--config XML]
+[--reference NAME] --out CASE_DIR` writes the case (docs/importing.md).
 """
 
 from __future__ import annotations
@@ -19,7 +21,13 @@ import numpy as np
 from husp.cases.errors import CaseError
 from husp.cases.format import Case, Frames, PadMapping, ProbeGeometry, Teaching
 from husp.cases.geometry import frame_probe_poses
-from husp.cases.importers.plus_sequence import ImportReport, import_plus_sequence
+from husp.cases.importers.plus_sequence import (
+    ImportReport,
+    coordinate_frames,
+    import_plus_sequence,
+)
+
+__all__ = ["ImportReport", "coordinate_frames", "import_plus_sequence", "import_recording"]
 
 SEQUENCE_SUFFIXES = (".mha", ".mhd", ".nrrd", ".nhdr")
 
@@ -29,7 +37,6 @@ def fit_pad_mapping(frames: Frames, margin_mm: float = 10.0) -> PadMapping:
     direction, y along the mean array direction (so the recorded sweep lies on the pad),
     and the pad area = the contact points' extent plus half the image width and a margin."""
     pos, rot = frame_probe_poses(frames.image_to_recording, frames.width)
-    origin = pos.mean(axis=0)
     z = rot[:, :, 2].mean(axis=0)
     z /= np.linalg.norm(z)
     y = rot[:, :, 1].mean(axis=0)
@@ -40,8 +47,23 @@ def fit_pad_mapping(frames: Frames, margin_mm: float = 10.0) -> PadMapping:
     x = np.cross(y, z)
     t = np.eye(4)
     t[:3, :3] = np.stack([x, y, z], axis=1)
-    t[:3, 3] = origin
-    local = (pos - origin) @ t[:3, :3]
+    t[:3, 3] = pos.mean(axis=0)
+    return fit_pad_area(frames, t, None, margin_mm)
+
+
+def fit_pad_area(
+    frames: Frames,
+    pad_to_recording: np.ndarray,
+    axis_words: dict[str, str] | None = None,
+    margin_mm: float = 10.0,
+) -> PadMapping:
+    """The pad for `frames` with the axes of `pad_to_recording`: its origin moved along the
+    pad's z (the beam) to the contact points' mean depth, so the skin lines lie on the pad,
+    and its area = the contact points' extent plus half the image width and a margin."""
+    t = np.array(pad_to_recording, dtype=float)
+    pos, _ = frame_probe_poses(frames.image_to_recording, frames.width)
+    local = (pos - t[:3, 3]) @ t[:3, :3]
+    t[:3, 3] += t[:3, 2] * float(local[:, 2].mean())
     half_w = (
         0.5
         * (frames.width - 1)
@@ -52,7 +74,7 @@ def fit_pad_mapping(frames: Frames, margin_mm: float = 10.0) -> PadMapping:
         float(local[:, 1].min()) - half_w - margin_mm,
         float(local[:, 1].max()) + half_w + margin_mm,
     )
-    return PadMapping(t, pad_x, pad_y)
+    return PadMapping(t, pad_x, pad_y, axis_words)
 
 
 def probe_geometry_of(frames: Frames) -> ProbeGeometry:
@@ -93,17 +115,27 @@ def _teaching(source: str, report: ImportReport, frames: Frames) -> Teaching:
 
 
 def import_recording(
-    path: str | Path, config: str | Path | None = None, progress: bool = True
+    path: str | Path,
+    config: str | Path | None = None,
+    progress: bool = True,
+    reference: str | None = None,
 ) -> tuple[Case, ImportReport]:
+    """Import a recording as a case. `reference`: the coordinate frame the frames are placed
+    in (default Reference, or the configuration's VolumeReconstruction ReferenceCoordinateFrame);
+    `coordinate_frames(path)` lists the ones a PLUS recording has. Not for a CSV table."""
     path = Path(path)
     name = path.name.lower()
     if name.endswith(".csv"):
         from husp.cases.importers.stills import import_stills
 
+        if reference is not None:
+            raise CaseError(path.name, None, "--reference is for PLUS sequences, not a CSV table")
         frames, report = import_stills(path, progress=progress)
         recon = None
     elif name.endswith(SEQUENCE_SUFFIXES):
-        frames, report, _seq, cfg = import_plus_sequence(path, config, progress=progress)
+        frames, report, _seq, cfg = import_plus_sequence(
+            path, config, reference_frame=reference, progress=progress
+        )
         recon = cfg.reconstruction.as_dict() if cfg and cfg.reconstruction else None
     else:
         raise CaseError(path.name, None, "unknown recording type (.mha .mhd .nrrd or .csv)")
@@ -111,6 +143,7 @@ def import_recording(
         "importer": "husp.cases.importers",
         "source": str(path),
         "config": str(config) if config else None,
+        "reference": reference,
         "report": report.as_dict(),
     }
     if recon is not None:

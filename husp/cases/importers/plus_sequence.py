@@ -27,6 +27,7 @@ from tqdm import tqdm
 
 from husp.cases.errors import CaseError
 from husp.cases.format import Frames
+from husp.cases.importers.bmode_check import require_bmode
 from husp.cases.importers.plus_config import PlusConfig, read_plus_config
 from husp.cases.importers.sequence_file import SequenceFile, parse_matrix, read_sequence_file
 
@@ -80,8 +81,8 @@ def mirror_columns(width: int) -> np.ndarray:
 
 
 def _to_uint8(px: np.ndarray) -> np.ndarray:
-    if px.ndim == 4:  # RGB(A) -> grey
-        px = px[..., :3].mean(axis=-1)
+    if px.ndim == 4:  # grey stored as RGB(A): require_bmode found the components equal
+        px = px[..., 0]
     if px.dtype == np.uint8:
         return px
     lo, hi = float(np.min(px)), float(np.max(px))
@@ -96,6 +97,30 @@ def split_transform_name(name: str) -> tuple[str, str] | None:
         if name.startswith("To", i) and name[i + 2].isupper():
             return name[:i], name[i + 2 :]
     return None
+
+
+def frame_transform_edges(seq: SequenceFile) -> set[tuple[str, str]]:
+    """(From, To) of every per-frame transform the recording names (``XToYTransform``)."""
+    edges: set[tuple[str, str]] = set()
+    for fields in seq.frame_fields.values():
+        for key in fields:
+            if key.endswith("Transform"):
+                pair = split_transform_name(key[: -len("Transform")])
+                if pair:
+                    edges.add(pair)
+    return edges
+
+
+def coordinate_frames(
+    path: str | Path, config: str | Path | PlusConfig | None = None, image_frame: str = "Image"
+) -> list[str]:
+    """The coordinate frames a recording's transforms name (its per-frame transforms and the
+    configuration's CoordinateDefinitions), sorted, without the image's own: the frames an
+    author can place the frames in (``reference_frame``, ``husp import --reference``)."""
+    seq = read_sequence_file(path)
+    cfg = read_plus_config(config) if isinstance(config, (str, Path)) else config
+    edges = frame_transform_edges(seq) | (set(cfg.transforms) if cfg else set())
+    return sorted({x for e in edges for x in e} - {image_frame})
 
 
 def _find_chain(edges: set[tuple[str, str]], start: str, goal: str) -> list[tuple[str, str, bool]]:
@@ -178,6 +203,7 @@ def import_plus_sequence(
             "DimSize",
             f"has no image frames (tracking only: {seq.frame_count_declared} tracker samples)",
         )
+    rep.warnings += require_bmode(seq)
     n = seq.pixels.shape[0]
     rep.frames_in_file = n
 
@@ -194,13 +220,7 @@ def import_plus_sequence(
     rep.orientation = seq.orientation or "MF (assumed)"
 
     # the transform graph: per-frame transforms named in the file + static ones from config
-    frame_edges: set[tuple[str, str]] = set()
-    for fields in seq.frame_fields.values():
-        for key in fields:
-            if key.endswith("Transform"):
-                pair = split_transform_name(key[: -len("Transform")])
-                if pair:
-                    frame_edges.add(pair)
+    frame_edges = frame_transform_edges(seq)
     kinds = seq.header.get("Kinds", seq.header.get("kinds", "")).split()
     if not frame_edges and len(kinds) == 3 and kinds[2] == "domain":
         return _volume_as_slices(seq, rep, code)
@@ -229,16 +249,20 @@ def import_plus_sequence(
             f"no {image_frame}To{probe} calibration (give --config XML); pixels placed with "
             f"ElementSpacing {sx:g} x {sy:g} mm"
         )
-    if reference_frame not in nodes:
-        fallback = "Tracker" if "Tracker" in nodes else None
-        if fallback is None:
-            raise CaseError(name, None, f"no transform reaches {reference_frame!r}")
-        rep.warnings.append(f"no {reference_frame!r} coordinate frame; using {fallback!r}")
-        reference_frame = fallback
     chain = _find_chain(edges, image_frame, reference_frame)
-    if not chain:
+    if reference_frame == image_frame or not chain:
+        # a stepper's or tracker's own frame: the author picks the one to place frames in
+        others = ", ".join(sorted(nodes - {image_frame}))
+        why = (
+            f"no transform reaches {reference_frame!r}"
+            if reference_frame not in nodes
+            else f"no chain of transforms from {image_frame} to {reference_frame!r}"
+        )
         raise CaseError(
-            name, None, f"no chain of transforms from {image_frame} to {reference_frame}"
+            name,
+            None,
+            f"{why}; the recording's coordinate frames are {others}: "
+            "pick one with --reference NAME",
         )
     rep.chain = chain_text(chain) + f" = {image_frame}To{reference_frame}"
 

@@ -176,9 +176,10 @@ def _read_nrrd(path: Path) -> SequenceFile:
     # C order: data.shape = (N, H, W) for sizes W H N; a list axis last in 'sizes'.
     if data.ndim == 2:
         data = data[None]
-    if data.ndim == 4 and kinds and kinds[0] not in ("domain", "space"):  # channels first
-        data = data.mean(axis=-1) if data.shape[-1] in (3, 4) else data[..., 0]
-    if data.ndim != 3:
+    # a first axis of components (kinds: vector, RGB-color...) is last in C order: kept as
+    # (N, H, W, C) like MetaIO's channels, for the B-mode check to judge
+    channels = data.ndim == 4 and kinds and kinds[0] not in ("domain", "space")
+    if data.ndim != 3 and not channels:
         raise CaseError(name, "dimension", f"expected frames W x H x N, got {data.shape}")
     sd = header.get("space directions")
     spacing = (1.0, 1.0)
