@@ -30,6 +30,7 @@ from husp.cases import (
 from husp.cases.anisotropy import Anisotropy
 from husp.cases.geometry import image_to_probe_matrix
 from husp.phantom import bmode, fibres, library
+from husp.realcases import install_real_cases, shipped_cases
 
 GENERATOR_VERSION = 2  # 2: fibre field (anisotropy)
 DEFAULT_OUT = REPO_ROOT / "cache" / "cases"
@@ -275,19 +276,35 @@ def build_all(
                 results = pending.get()
         bar.close()
     built = [c for r in results for c in r.cases]
+    # the real cases shipped in husp/realcases/ go in beside them (installed, not built)
+    real = install_real_cases(out_dir, _index(out_dir).get("real_cases", {}), force)
     index = {
         "generator_hash": ghash,
-        "cases": [c.id for c in library.CASES],
+        "cases": [c.id for c in library.CASES] + list(real["hashes"]),
+        "real_cases": real["hashes"],
     }
     (out_dir / INDEX).write_text(json.dumps(index, indent=2) + "\n")
     return {
         "hash": ghash,
         "built": built,
         "cached": cached,
+        "real_installed": real["installed"],
+        "real_cached": real["cached"],
         "seconds": time.perf_counter() - t0,
         "regions": {r.region: round(r.seconds, 1) for r in results},
         "cpu_seconds": {r.region: round(r.cpu_seconds, 1) for r in results},
     }
+
+
+def _index(out_dir: Path) -> dict:
+    """The library's index.json as the last build wrote it ({} when missing or unreadable)."""
+    try:
+        index = json.loads((out_dir / INDEX).read_text())
+    except (OSError, ValueError, RecursionError):
+        return {}
+    return (
+        index if isinstance(index, dict) and isinstance(index.get("real_cases", {}), dict) else {}
+    )
 
 
 def ensure_bundled(out_dir: str | Path = DEFAULT_OUT, progress: bool = True) -> list[Path]:
@@ -295,4 +312,4 @@ def ensure_bundled(out_dir: str | Path = DEFAULT_OUT, progress: bool = True) -> 
     start; a cache hit costs a hash of the generator sources and one read per case)."""
     out_dir = Path(out_dir)
     build_all(out_dir, progress=progress)
-    return [out_dir / c.id for c in library.CASES]
+    return [out_dir / c.id for c in library.CASES] + [out_dir / p.name for p in shipped_cases()]

@@ -21,6 +21,10 @@ def _build(args: argparse.Namespace) -> int:
         print(f"cached  {c}")
     for c in rep["built"]:
         print(f"built   {c}")
+    for c in rep["real_cached"]:
+        print(f"cached  {c} (real)")
+    for c in rep["real_installed"]:
+        print(f"installed {c} (real, from husp/realcases)")
     per_region = ", ".join(
         f"{k} {v:g} s wall / {rep['cpu_seconds'][k]:g} s CPU" for k, v in rep["regions"].items()
     )

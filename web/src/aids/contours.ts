@@ -1,4 +1,4 @@
-// Contours over the image: each structure's outline in its colour, with its name on a dark
+// Contours over the image: each structure's outline (or open line) in its colour, with its name on a dark
 // chip just above (or below, or inside) its largest outline. Names are placed in order of
 // importance — the targets' required structures, then nerves, arteries, bones, veins,
 // tendons, ligaments, muscles — and one that would cover another is left out.
@@ -34,7 +34,8 @@ export function drawContours(
         if (i === 0) c.moveTo(px, py);
         else c.lineTo(px, py);
       });
-      c.closePath();
+      // a closed outline repeats its first point (docs/case-format.md §6); an open one, such
+      // as a bone surface line, is drawn open
       c.stroke();
       if (!best || path.length > best.length) best = path;
     }

@@ -1,0 +1,78 @@
+// The bundled real case (husp/realcases/bone-surface-l14: a real scan from PLUS's
+// BoneUltrasound_L14) in the app as a trainee sees it: the real image with its depth scale
+// from the skin, the bone-surface and muscle contours on it, the probe on the body in the
+// 3D view, and the box green at each of its targets. Debian's Chromium, headless, the real
+// server with no probe (the pad and keys). Screenshots: web/test-artifacts/realcase-*.png.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { join } from "node:path";
+import { launch } from "./browser.mjs";
+import { SHOTS, until, ensureCases, startServer } from "./helpers.mjs";
+
+const CASE = "bone-surface-l14";
+let server;
+let browser;
+let page;
+const logs = [];
+
+const shot = (name) => page.screenshot({ path: join(SHOTS, name) });
+const meta = () => page.evaluate(() => window.husp.lastMeta);
+const badge = () => page.getAttribute("[data-testid=target-badge]", "data-state");
+
+async function clickPad(x, y) {
+  const p = await page.evaluate(([x, y]) => window.huspPad.toClient(x, y), [x, y]);
+  await page.mouse.click(p[0], p[1]);
+}
+
+before(async () => {
+  server = await startServer({ probe: "none", cases: ensureCases(), logs });
+  browser = await launch({ width: 1440, height: 900 });
+  page = browser.page;
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
+  await page.goto(`${server.base}/#case=${CASE}`);
+  await page.waitForFunction((id) => window.husp.info?.id === id, CASE, { timeout: 30000 });
+  const info = await page.evaluate(() => window.husp.info);
+  await clickPad(info.targets[0].pose.x_mm, info.targets[0].pose.y_mm + 3); // near the first target
+  await page.waitForFunction(() => window.husp.framesDrawn >= 1, null, { timeout: 30000 });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+  if (process.exitCode) console.log(logs.join(""));
+});
+
+test("the real case is listed beside the procedural ones and opens on the body", async () => {
+  const cases = await (await fetch(`${server.base}/api/cases`)).json();
+  const ids = cases.cases.map((c) => c.id);
+  assert.ok(ids.includes(CASE) && ids.includes("wrist-carpal-tunnel"), ids.join(", "));
+  const info = await page.evaluate(() => window.husp.info);
+  assert.equal(info.body_region, "thigh");
+  assert.equal(info.pad.axis_words.plus_x, "proximally");
+  await shot("realcase-01-open.png");
+});
+
+test("the image is the recording's, depth from the skin, with the bone and muscle contours", async () => {
+  const m = await meta();
+  assert.ok(Math.abs(m.width_mm - 39.8) < 0.5 && Math.abs(m.depth_mm - 52.2) < 0.5, `${m.width_mm} x ${m.depth_mm} mm`);
+  await page.click("text=Contours");
+  const info = await page.evaluate(() => window.husp.info);
+  await clickPad(info.targets[0].pose.x_mm, info.targets[0].pose.y_mm - 2); // a new pose: a new frame
+  const names = await until("the contours", async () => {
+    const n = ((await meta()).contours ?? []).map((c) => c.name);
+    return n.length ? n : null;
+  });
+  assert.ok(names.includes("bone surface") && names.includes("muscle layer"), `contours: ${names}`);
+  await shot("realcase-01b-contours.png");
+});
+
+test("the box turns green at each target", async () => {
+  const info = await page.evaluate(() => window.husp.info);
+  for (const [i, t] of info.targets.entries()) {
+    await page.selectOption("#target-select", t.id);
+    await clickPad(t.pose.x_mm, t.pose.y_mm);
+    await until(`green at ${t.id}`, async () => (await badge()) === "at", 30000);
+    await shot(`realcase-0${i + 2}-${t.id}.png`);
+  }
+});
