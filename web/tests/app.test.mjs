@@ -13,6 +13,7 @@ let base;
 let browser;
 let page;
 const logs = [];
+const CASE = "femoral-triangle-sax"; // the case these tests drive (the first procedural one by name)
 
 const status = () => server.status();
 
@@ -64,14 +65,17 @@ after(async () => {
 
 test("a case loads: title, teaching text, images drawn", async () => {
   const cases = (await (await fetch(`${base}/api/cases`)).json()).cases;
-  assert.ok(cases.length >= 1, "no cases in the library");
-  await page.goto(`${base}/#case=${cases[0].id}`);
+  // a procedural case, named: the tests below turn the probe and expect a new image, which
+  // a recorded case's few tagged frames (the bundled real case sorts first) need not give
+  const first = cases.find((c) => c.id === CASE);
+  assert.ok(first, `${CASE} not in the library`);
+  await page.goto(`${base}/#case=${CASE}`);
   await page.waitForFunction(() => window.husp.framesDrawn > 3, null, { timeout: 20000 });
-  assert.equal(await page.textContent("#case-title"), cases[0].title);
+  assert.equal(await page.textContent("#case-title"), first.title);
   const text = await page.textContent("#teach-text");
   assert.ok(text.length > 100, "teaching text missing");
   const m = await meta();
-  assert.equal(m.case, cases[0].id);
+  assert.equal(m.case, CASE);
   assert.ok(m.width > 50 && m.height > 50);
   assert.ok((await page.textContent("[data-testid=source-status]")).includes("virtual probe"));
   await shot("01-case-loaded.png");
