@@ -32,6 +32,10 @@ CHROMIUM = os.environ.get("HUSP_CHROMIUM", _FLAGS["executable"])
 CHROMIUM_ARGS = [*_FLAGS["args"], "--window-size=1440,900"]
 
 
+#: the bundled case the documented figures use (docs/app.md); the first listed if absent
+DEFAULT_CASE = "femoral-triangle-sax"
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -77,7 +81,7 @@ def measure(
         ids = [c["id"] for c in get_json(base + "/api/cases")["cases"]]
         if not ids:
             raise SystemExit(f"bench latency: no cases in {cases} (husp cases build --out {cases})")
-        cid = case_id or ids[0]
+        cid = case_id if case_id in ids else ids[0]
         url = f"{base}/?encoding={encoding}{'' if view3d else '&3d=off'}#case={cid}"
         browser = subprocess.Popen(
             [CHROMIUM, *CHROMIUM_ARGS, f"--user-data-dir={profile}", url],
@@ -118,7 +122,7 @@ def encoding_costs(cases: Path, case_id: str | None) -> list[str]:
     from husp.server.pose import Pose
 
     lib = CaseLibrary(cases)
-    cid = case_id or lib.ids()[0]
+    cid = case_id if case_id in lib.ids() else lib.ids()[0]
     case = lib.get(cid)
     t = case.case.targets[0].pose if case.case.targets else None
     pose = Pose(x_mm=t.x_mm, y_mm=t.y_mm) if t else Pose()
@@ -149,7 +153,11 @@ def main() -> int:
     ap.add_argument("--seconds", type=float, default=10.0, help="measuring time per rate")
     ap.add_argument("--encoding", choices=["raw", "png"], default="raw", help="frame encoding")
     ap.add_argument("--cases", type=Path, default=REPO / "cache" / "cases", help="case library")
-    ap.add_argument("--case", default=None, help="case id (default: the first)")
+    ap.add_argument(
+        "--case",
+        default=DEFAULT_CASE,
+        help="case id (default: %(default)s, the case docs/app.md's figures were measured on)",
+    )
     ap.add_argument(
         "--views",
         choices=["both", "full", "image"],
