@@ -17,6 +17,7 @@ from pathlib import Path
 from aiohttp import WSCloseCode, web
 
 from husp import REPO_ROOT
+from husp.server.author import STUDIO
 from husp.server.hub import Hub, library_watch, status_loop
 from husp.server.middleware import CHECK_HOST, security_headers
 from husp.server.page import HUB, MAX_MESSAGE_BYTES
@@ -31,9 +32,12 @@ DEFAULT_WEB_DIR = REPO_ROOT / "web" / "dist"
 
 
 def make_app(
-    hub: Hub, web_dir: Path = DEFAULT_WEB_DIR, loopback_only: bool = True
+    hub: Hub, web_dir: Path = DEFAULT_WEB_DIR, loopback_only: bool = True, studio=None
 ) -> web.Application:
+    """`studio` (husp.server.author.Studio) turns the authoring routes on (`husp author`)."""
     app = web.Application(middlewares=[security_headers], client_max_size=MAX_MESSAGE_BYTES)
+    if studio is not None:
+        app[STUDIO] = studio
     app[CHECK_HOST] = loopback_only
     app[HUB] = hub
     app[WEB_DIR] = Path(web_dir)
@@ -58,6 +62,8 @@ def make_app(
         app[STATUS_TASK].cancel()
         app[LIBRARY_TASK].cancel()
         await hub.stop()
+        if studio is not None:
+            studio.close()
 
     app.on_startup.append(on_startup)
     app.on_shutdown.append(on_shutdown)

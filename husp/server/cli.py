@@ -12,6 +12,7 @@ from husp.server.source_spec import SOURCE_HELP, check_startup_spec, make_source
 
 DEFAULT_PORT = 8770
 DEFAULT_CASES = REPO_ROOT / "cache" / "cases"
+DEFAULT_AUTHORED = REPO_ROOT / "authored"  # `husp author`'s library (kept apart from the cache)
 
 
 def port_free(host: str, port: int) -> bool:
@@ -35,6 +36,7 @@ def run_server(
     motion: str | None,
     banner: str = "",
     loopback_only: bool = True,
+    authoring: bool = False,
 ) -> int:
     from aiohttp import web
 
@@ -56,7 +58,13 @@ def run_server(
         print(f"husp serve: cannot listen on {host}:{port}: {e.strerror or e}", file=sys.stderr)
         return 2
     hub = Hub(library, factory, probe, recordings)
-    app = make_app(hub, web_dir, loopback_only=loopback_only)
+    studio = None
+    if authoring:
+        from husp.server.author import Studio
+
+        cases.mkdir(parents=True, exist_ok=True)
+        studio = Studio(cases)
+    app = make_app(hub, web_dir, loopback_only=loopback_only, studio=studio)
     if not (web_dir / "index.html").is_file():
         print(f"husp serve: warning: {web_dir}/index.html missing: run `make web`", file=sys.stderr)
     url = f"http://{host}:{port}/"
@@ -107,6 +115,28 @@ def _serve(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         motion=args.motion,
         loopback_only=not args.i_know,
+    )
+
+
+def _author(args: argparse.Namespace) -> int:
+    _logging(args.verbose)
+    port = args.port
+    url = f"http://127.0.0.1:{port}/author.html"
+    banner = (
+        f"\n  HUSP authoring studio: cases are saved into {args.cases}\n"
+        f"  Open  {url}  in your browser.\n  (Ctrl+C stops it.)\n"
+    )
+    return run_server(
+        host="127.0.0.1",
+        port=port,
+        probe=args.probe,
+        cases=Path(args.cases),
+        web_dir=Path(args.web),
+        recordings=Path(args.recordings),
+        rate_hz=args.rate,
+        motion=args.motion,
+        banner=banner,
+        authoring=True,
     )
 
 
@@ -207,6 +237,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(the app has no authentication: only on a network you trust)",
     )
     p.set_defaults(func=_serve)
+
+    a = sub.add_parser(
+        "author",
+        help="the authoring studio: the app with its Author mode on a case library folder",
+        description="Serve the HUSP app with its Author mode (docs/authoring.md): import a "
+        "recording or open a case, set targets with the probe, draw structures, write the "
+        "teaching text, save into the library folder (--cases; versions kept), export.",
+    )
+    _common(a, "virtual")
+    a.set_defaults(func=_author, cases=str(DEFAULT_AUTHORED))
 
     d = sub.add_parser(
         "demo",

@@ -232,6 +232,12 @@ class CaseLibrary:
         with self._lock:
             return list(self._by_id)
 
+    def path_of(self, case_id: str) -> Path | None:
+        """The folder or archive of a usable case (the studio opens it), or None."""
+        with self._lock:
+            name = self._by_id.get(case_id)
+            return self._entries[name].path if name is not None else None
+
     def summaries(self) -> list[dict]:
         """Every case, in name order: usable ones as {id, title, body_region, side,
         description, targets}, unusable ones as {id, title, targets: 0, error}."""

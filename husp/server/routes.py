@@ -7,7 +7,7 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.cases.errors import CaseError
-from husp.server import shapes, source_spec
+from husp.server import author, shapes, source_spec
 from husp.server.hub import Hub
 from husp.server.middleware import json_response
 from husp.server.page import HUB, serve_page
@@ -123,6 +123,18 @@ ROUTES = [
     ("GET", "/api/latency", api_latency),
     ("POST", "/api/latency", api_latency),
     ("GET", "/api/ports", api_ports),
+    # the authoring studio (husp author): husp/server/author.py
+    ("GET", "/api/author", author.author_state),
+    ("POST", "/api/author/open", author.author_open),
+    ("POST", "/api/author/upload", author.author_upload),
+    ("POST", "/api/author/import", author.author_import),
+    ("POST", "/api/author/op", author.author_op),
+    ("POST", "/api/author/undo", author.author_undo),
+    ("POST", "/api/author/redo", author.author_redo),
+    ("POST", "/api/author/save", author.author_save),
+    ("GET", "/api/author/export", author.author_export),
+    ("GET", "/api/author/frames/{n}", author.author_frame),
+    ("GET", "/api/author/frames/{n}/contours", author.author_contours),
     ("GET", "/{path:.*}", static_handler),
 ]
 

@@ -229,3 +229,53 @@ def ports(found, recordings: list[str]) -> dict:
 
 def http_error(text: str) -> dict:
     return {"error": text}
+
+
+# --- the authoring studio (husp/server/author.py) ---------------------------------------
+
+
+def author_state(session, library, saved) -> dict:
+    """GET /api/author and every edit's answer: the document being edited, its frames'
+    geometry, the loader's problems, history and save state."""
+    from husp.authoring.session import PALETTE
+    from husp.cases.format import SIDES, STRUCTURE_KINDS
+
+    out: dict = {
+        "library": str(library),
+        "kinds": list(STRUCTURE_KINDS),
+        "sides": list(SIDES),
+        "palette": list(PALETTE),
+        "session": None,
+    }
+    if session is None:
+        return out
+    base = session.base
+    frames = base.frames
+    out["session"] = {
+        "doc": session.doc,
+        "frames": None
+        if frames is None
+        else {
+            "count": frames.count,
+            "width": frames.width,
+            "height": frames.height,
+            "poses": session.sweep(),
+        },
+        "pad": {
+            "x_range_mm": list(base.pad.x_range_mm),
+            "y_range_mm": list(base.pad.y_range_mm),
+        },
+        "probe": {
+            "width_mm": base.probe.width_mm,
+            "depth_mm": base.probe.depth_mm,
+            "mm_per_px": base.probe.mm_per_px,
+        },
+        "has_volume": base.volume is not None,
+        "problems": session.problems(),
+        "version": session.version,
+        "dirty": session.dirty,
+        "can_undo": bool(session.undo_stack),
+        "can_redo": bool(session.redo_stack),
+        "saved": str(saved) if saved else None,
+    }
+    return out

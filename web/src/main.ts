@@ -392,3 +392,9 @@ listenKeys((action: Action, shift: boolean) => {
 listenPadDrag(byId("pad-host"), pad, padMouse, nudge);
 
 link.connect();
+
+// the Author mode switch, when the server runs the studio (husp author)
+void fetch("/api/author").then(
+  (r) => byId("mode-author").classList.toggle("hidden", !r.ok),
+  () => {},
+);

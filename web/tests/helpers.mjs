@@ -49,12 +49,12 @@ export function ensureCases() {
   return CASES;
 }
 
-/** `husp serve` on a free (or the given) port; resolves once /api/status answers and, for a
+/** `husp serve` (or `command`: `husp author`) on a free (or the given) port; resolves once /api/status answers and, for a
  *  probe, the probe is connected. */
-export async function startServer({ probe = "virtual", cases = CASES, port, logs = [], args = [] } = {}) {
+export async function startServer({ probe = "virtual", cases = CASES, port, logs = [], args = [], command = "serve" } = {}) {
   port = port ?? (await freePort());
   const base = `http://127.0.0.1:${port}`;
-  const proc = spawn(HUSP, ["serve", "--probe", probe, "--port", String(port), "--cases", cases, ...args], {
+  const proc = spawn(HUSP, [command, "--probe", probe, "--port", String(port), "--cases", cases, ...args], {
     stdio: ["ignore", "pipe", "pipe"],
   });
   proc.stdout.on("data", (d) => logs.push(String(d)));

@@ -355,3 +355,101 @@ export interface PortsAnswer {
   ports: SerialPort[];
   recordings: string[];
 }
+
+// --- the authoring studio (husp author; husp/server/author.py, shapes.author_state) -----
+
+export interface AuthorStructure {
+  name: string;
+  kind: string;
+  colour: string;
+  description?: string;
+  label?: number;
+}
+
+export interface AuthorTarget {
+  id: string;
+  title: string;
+  description: string;
+  pose: TargetPose;
+  tolerance_mm?: number;
+  tolerance_deg?: number;
+  required_structures: string[];
+}
+
+/** The case being edited; keyframes: structure → frame index → polylines [[col, row], …] */
+export interface AuthorDocument {
+  id: string;
+  title: string;
+  description: string;
+  body_region: string;
+  side: string;
+  axis_words: AxisWords | null;
+  structures: AuthorStructure[];
+  targets: AuthorTarget[];
+  teaching: CaseTeaching;
+  keyframes: Record<string, Record<string, number[][][]>>;
+}
+
+/** A case loader's message: file, field (e.g. targets[0].tolerance_mm), message */
+export interface AuthorProblem {
+  file: string;
+  field: string | null;
+  message: string;
+  text: string;
+}
+
+export interface AuthorFrames {
+  count: number;
+  width: number;
+  height: number;
+  /** each frame's recorded pose on the pad: [x_mm, y_mm, yaw_deg] */
+  poses: number[][];
+}
+
+export interface AuthorRange {
+  x_range_mm: [number, number];
+  y_range_mm: [number, number];
+}
+
+export interface AuthorSession {
+  doc: AuthorDocument;
+  frames: AuthorFrames | null;
+  pad: AuthorRange;
+  probe: CaseProbe;
+  has_volume: boolean;
+  problems: AuthorProblem[];
+  version: number;
+  dirty: boolean;
+  can_undo: boolean;
+  can_redo: boolean;
+  saved: string | null;
+}
+
+/** GET /api/author and the answer of every edit */
+export interface AuthorState {
+  library: string;
+  kinds: string[];
+  sides: string[];
+  palette: string[];
+  session: AuthorSession | null;
+}
+
+/** POST /api/author/upload */
+export interface AuthorUpload {
+  upload: string;
+  name: string;
+  kind: "recording" | "case";
+  size: number;
+  frames: string[];
+}
+
+export interface AuthorContour {
+  polylines: number[][][];
+  keyframe: boolean;
+}
+
+/** GET /api/author/frames/{n}/contours */
+export interface AuthorContours {
+  frame: number;
+  contours: Record<string, AuthorContour>;
+}

@@ -1,0 +1,284 @@
+// The authoring studio end to end (issue 9 part 2): a clinician imports the PLUS toolkit's
+// BoneUltrasound_L14 recording (../shared), names the case, sets a target with the probe,
+// outlines two structures (keyframes, interpolation, copy forward), writes the teaching
+// text, sees the loader's message next to a bad field and undoes it, saves; then a trainee
+// opens the saved case: the box turns green at the authored target and the outlines show.
+// Real server (`husp author` with the virtual probe), Debian's Chromium. Screenshots:
+// web/test-artifacts/author-*.png.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { existsSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join, resolve } from "node:path";
+import { launch } from "./browser.mjs";
+import { REPO, SHOTS, until, startServer } from "./helpers.mjs";
+
+const SHARED = process.env.HUSP_SHARED ?? resolve(REPO, "..", "shared");
+const RECORDING = join(SHARED, "data", "plus", "TestImages", "BoneUltrasound_L14.igs.mha");
+const MISSING = !existsSync(RECORDING);
+if (MISSING && process.env.CI === "true") throw new Error(`${RECORDING} missing under CI=true`);
+const skip = MISSING ? `shared data not found: ${RECORDING}` : false;
+
+const CASE_ID = "bone-l14-studio";
+let server;
+let browser;
+let page;
+let library;
+const logs = [];
+
+const studio = () => page.evaluate(() => window.huspAuthor.state?.session ?? null);
+const idle = () => until("the studio idle", () => page.evaluate(() => window.huspAuthor.busy === 0));
+
+/** Clicks the outline's points (frame pixels) on the frame canvas, then the first again. */
+async function drawOutline(points) {
+  await page.click("[data-testid=draw]");
+  for (const [c, r] of [...points, points[0]]) {
+    const xy = await page.evaluate(
+      ([c, r]) => {
+        const cv = document.querySelector("[data-testid=frame-canvas]");
+        const b = cv.getBoundingClientRect();
+        const s = Math.min(b.width / cv.width, b.height / cv.height);
+        return [b.left + (b.width - cv.width * s) / 2 + c * s, b.top + (b.height - cv.height * s) / 2 + r * s];
+      },
+      [c, r],
+    );
+    await page.mouse.click(xy[0], xy[1]);
+  }
+  await idle();
+}
+
+async function goFrame(n) {
+  await page.evaluate((n) => {
+    const s = document.querySelector("[data-testid=frame-slider]");
+    s.value = String(n);
+    s.dispatchEvent(new Event("input"));
+  }, n);
+  await until(`frame ${n} shown`, () => page.evaluate((n) => window.huspFrame.frame === n, n));
+}
+
+async function tab(name) {
+  await page.click(`#edit-tabs button[data-tab=${name}]`);
+}
+
+before(async () => {
+  if (skip) return;
+  library = mkdtempSync(join(tmpdir(), "husp-author-lib-"));
+  server = await startServer({ command: "author", probe: "virtual", cases: library, logs });
+  browser = await launch({ width: 1440, height: 900 });
+  page = browser.page;
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
+  await page.goto(`${server.base}/author.html`);
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+  if (library) rmSync(library, { recursive: true, force: true });
+  if (process.exitCode) console.log(logs.join(""));
+});
+
+test("import the PLUS recording, with the reference frame picked", { skip }, async () => {
+  await page.setInputFiles("[data-testid=import-file]", RECORDING);
+  // the reference picker comes up when the recording names its frames (else it imports at once)
+  await until(
+    "the picker or the case",
+    () => page.evaluate(() => !!document.querySelector("#import-dialog[open]") || !!window.huspAuthor.state?.session),
+    60000,
+  );
+  if (await page.isVisible("#import-dialog[open]")) {
+    assert.equal(await page.inputValue("[data-testid=import-reference]"), "Reference");
+    await page.screenshot({ path: join(SHOTS, "author-import.png") });
+    await page.click("[data-testid=import-go]");
+  }
+  const s = await until("the imported case", studio, 60000);
+  assert.equal(s.frames.count, 21);
+  assert.equal(s.problems.length, 0, JSON.stringify(s.problems));
+  await until("frame 1 drawn", () => page.evaluate(() => window.huspFrame.width > 0));
+  await tab("case");
+  await page.fill("[data-key=title]", "Bone surface under muscle (L14)");
+  await page.press("[data-key=title]", "Enter");
+  await idle();
+  await page.fill("[data-key=id]", CASE_ID);
+  await page.press("[data-key=id]", "Enter");
+  await idle();
+  assert.equal((await studio()).doc.id, CASE_ID);
+});
+
+test("two structures, outlined on keyframes; the frames between are blended; copy forward", { skip }, async () => {
+  await tab("structures");
+  await page.click("[data-testid=add-structure]");
+  await idle();
+  await page.click("[data-testid=add-structure]");
+  await idle();
+  const names = page.locator("[data-testid=structure-card] input[type=text]");
+  await names.nth(0).fill("bone surface");
+  await names.nth(0).press("Enter");
+  await idle();
+  await page.locator("[data-testid=structure-card] select").nth(0).selectOption("bone");
+  await idle();
+  await names.nth(1).fill("muscle layer");
+  await names.nth(1).press("Enter");
+  await idle();
+  await page.locator("[data-testid=structure-card] select").nth(1).selectOption("muscle");
+  await idle();
+  let s = await studio();
+  assert.deepEqual(
+    s.doc.structures.map((x) => [x.name, x.kind]),
+    [
+      ["bone surface", "bone"],
+      ["muscle layer", "muscle"],
+    ],
+  );
+
+  // bone surface: keyframes on frames 3 and 15; frame 9 gets a blended outline
+  await page.locator("[data-testid=select-structure]").nth(0).click();
+  await goFrame(3);
+  await drawOutline([
+    [200, 330],
+    [600, 320],
+    [610, 380],
+    [210, 390],
+  ]);
+  await goFrame(15);
+  await drawOutline([
+    [220, 350],
+    [620, 340],
+    [630, 400],
+    [230, 410],
+  ]);
+  s = await studio();
+  assert.deepEqual(Object.keys(s.doc.keyframes["bone surface"]).sort(), ["15", "3"]);
+  await goFrame(9);
+  const blended = await until("the blended outline", () => page.evaluate(() => window.huspFrame.outlineOf("bone surface")?.contour));
+  assert.equal(blended.keyframe, false);
+  const ys = blended.polylines[0].map((p) => p[1]);
+  assert.ok(Math.min(...ys) > 320 && Math.max(...ys) < 410, `blended rows ${Math.min(...ys)}..${Math.max(...ys)}`);
+
+  // muscle layer: one outline on frame 8, copied forward onto frames 9..12
+  await page.locator("[data-testid=select-structure]").nth(1).click();
+  await goFrame(8);
+  await drawOutline([
+    [150, 120],
+    [650, 110],
+    [660, 200],
+    [160, 210],
+  ]);
+  await page.fill("#copy-count", "4");
+  await page.click("[data-testid=copy-forward]");
+  await idle();
+  s = await studio();
+  assert.deepEqual(
+    Object.keys(s.doc.keyframes["muscle layer"])
+      .map(Number)
+      .sort((a, b) => a - b),
+    [8, 9, 10, 11, 12],
+  );
+  await goFrame(9);
+  await page.screenshot({ path: join(SHOTS, "author-outlines.png") });
+});
+
+test("a target set with the probe: its zone on the pad, tolerances, a bad value's message next to it, undo", { skip }, async () => {
+  const s = await studio();
+  const [x, y] = s.frames.poses[9]; // where frame 9 was recorded: both outlines are there
+  const xy = await page.evaluate(([x, y]) => window.huspZone.screenOf(x, y), [x, y]);
+  await page.mouse.click(xy[0], xy[1]);
+  await until("the probe at the click", () =>
+    page.evaluate(
+      ([x, y]) => {
+        const p = window.huspAuthor.pose;
+        return p && Math.hypot(p.x_mm - x, p.y_mm - y) < 1.5;
+      },
+      [x, y],
+    ),
+  );
+  await tab("targets");
+  await page.click("[data-testid=target-from-probe]");
+  await idle();
+  const t = (await studio()).doc.targets[0];
+  const pose = await page.evaluate(() => window.huspAuthor.pose);
+  assert.ok(
+    Math.hypot(t.pose.x_mm - pose.x_mm, t.pose.y_mm - pose.y_mm) < 0.5,
+    `target at ${JSON.stringify(t.pose)}, probe at ${JSON.stringify(pose)}`,
+  );
+  await page.check("[data-key='targets.0.req.bone surface']");
+  await idle();
+  assert.deepEqual((await studio()).doc.targets[0].required_structures, ["bone surface"]);
+
+  // a tolerance of -2 mm: the loader's own message, under that field; Ctrl+Z takes it back
+  await page.fill("[data-key='targets.0.tolerance_mm']", "-2");
+  await page.press("[data-key='targets.0.tolerance_mm']", "Tab");
+  await idle();
+  const note = await page.textContent(
+    "[data-field='targets[0].tolerance_mm'] ~ [data-testid=problem], .field:has([data-field='targets[0].tolerance_mm']) [data-testid=problem]",
+  );
+  assert.match(note, /must be > 0/);
+  await page.screenshot({ path: join(SHOTS, "author-problem.png") });
+  await page.evaluate(() => document.activeElement.blur());
+  await page.keyboard.press("Control+z");
+  await until("the tolerance back", async () => (await studio()).doc.targets[0].tolerance_mm === 5);
+  assert.equal((await studio()).problems.length, 0);
+  assert.equal(await page.locator("[data-testid=problem]").count(), 0);
+  await page.keyboard.press("Control+Shift+z");
+  await until("the bad tolerance again", async () => (await studio()).doc.targets[0].tolerance_mm === -2);
+  await page.keyboard.press("Control+z");
+  await until("and undone", async () => (await studio()).doc.targets[0].tolerance_mm === 5);
+  await page.screenshot({ path: join(SHOTS, "author-target.png") });
+});
+
+test("the teaching text with its live preview, then save (versioned)", { skip }, async () => {
+  await tab("teaching");
+  await page.fill("[data-testid=teaching-anatomy]", "# What the image shows\n\nA bright **bone surface** under layers of muscle.");
+  await until("the preview", async () =>
+    /What the image shows/.test(await page.textContent("[data-testid=preview-anatomy] h3, [data-testid=preview-anatomy]")),
+  );
+  assert.equal(await page.locator("[data-testid=preview-anatomy] strong").textContent(), "bone surface");
+  await page.fill("[data-testid=teaching-reading]", "The bright line is the bone surface; below it is shadow.");
+  await page.fill("[data-testid=teaching-mistakes]", "- Pressing too hard compresses the muscle.");
+  await page.evaluate(() => document.activeElement.blur());
+  await idle();
+  await page.waitForTimeout(700); // the typing's debounced edit
+  await idle();
+  await page.screenshot({ path: join(SHOTS, "author-teaching.png") });
+  await page.click("[data-testid=save]");
+  await until("saved", async () => (await studio()).saved !== null, 60000);
+  const s = await studio();
+  assert.equal(s.version, 1);
+  assert.equal(s.dirty, false);
+  const manifest = JSON.parse(readFileSync(join(library, CASE_ID, "case.json"), "utf8"));
+  assert.equal(manifest.teaching.anatomy, "teaching/anatomy.md");
+  assert.match(readFileSync(join(library, CASE_ID, "teaching", "anatomy.md"), "utf8"), /bone surface/);
+  assert.equal(manifest.provenance.authoring.version, 1);
+  // the export is one file that the loader reads (a zip)
+  const r = await page.evaluate(async () => {
+    const a = await fetch("/api/author/export");
+    return { ok: a.ok, type: a.headers.get("content-disposition"), head: [...new Uint8Array(await a.arrayBuffer()).slice(0, 2)] };
+  });
+  assert.ok(r.ok);
+  assert.match(r.type, /bone-l14-studio\.zip/);
+  assert.deepEqual(r.head, [0x50, 0x4b]);
+});
+
+test("as a trainee: the box turns green at the authored target and the outlines show", { skip }, async () => {
+  const t = (await studio()).doc.targets[0];
+  await page.goto(`${server.base}/?author-test#case=${CASE_ID}`);
+  await page.waitForFunction((id) => window.husp.info?.id === id && window.husp.framesDrawn > 2, CASE_ID, { timeout: 30000 });
+  assert.ok(await page.isVisible("[data-testid=mode-author]"), "the Author mode switch is missing");
+  await page.click("[data-testid=contours]");
+  await page.evaluate(([x, y]) => window.huspMouse.set(x, y), [t.pose.x_mm, t.pose.y_mm]);
+  const meta = await until(
+    "green at the target",
+    async () => {
+      const m = await page.evaluate(() => window.husp.lastMeta);
+      return m?.target?.state === "at" && m;
+    },
+    30000,
+  );
+  const names = (meta.contours ?? []).map((c) => c.name).sort();
+  assert.deepEqual(names, ["bone surface", "muscle layer"]);
+  assert.match(await page.textContent("[data-testid=target-badge]"), /./);
+  await page.screenshot({ path: join(SHOTS, "author-trainee-green.png") });
+  // and away from it, no longer green
+  await page.evaluate(([x, y]) => window.huspMouse.set(x + 40, y), [t.pose.x_mm, t.pose.y_mm]);
+  await until("not green away from it", async () => (await page.evaluate(() => window.husp.lastMeta))?.target?.state !== "at");
+});
