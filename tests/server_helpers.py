@@ -6,15 +6,21 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.server.app import Hub, make_app
+from husp.server.author import Studio
 from husp.server.library import CaseLibrary
 from husp.server.source_spec import make_source_factory
 
 
 @contextlib.asynccontextmanager
 async def running_server(
-    tmp_path: Path, cases: Path | None = None, probe: str = "none", web_dir: Path | None = None
+    tmp_path: Path,
+    cases: Path | None = None,
+    probe: str = "none",
+    web_dir: Path | None = None,
+    authoring: bool = False,
 ):
-    """Yields (base_url, hub) for a server bound to 127.0.0.1 on a free port."""
+    """Yields (base_url, hub) for a server bound to 127.0.0.1 on a free port (`authoring`:
+    as `husp author` runs it, the studio saving into `cases`)."""
     if web_dir is None:
         web_dir = tmp_path / "web"
         web_dir.mkdir(exist_ok=True)
@@ -25,7 +31,8 @@ async def running_server(
         probe,
         tmp_path / "recordings",
     )
-    runner = web.AppRunner(make_app(hub, web_dir))
+    studio = Studio(cases) if authoring else None
+    runner = web.AppRunner(make_app(hub, web_dir, studio=studio))
     await runner.setup()
     site = web.TCPSite(runner, "127.0.0.1", 0)
     await site.start()

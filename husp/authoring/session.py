@@ -19,12 +19,14 @@ import numpy as np
 
 from husp.authoring.document import build_case, check, document_of
 from husp.authoring.keyframes import contours_at
+from husp.cases.engine import ImageEngine
 from husp.cases.errors import CaseError
 from husp.cases.format import STRUCTURE_KINDS, Case
-from husp.cases.geometry import ProbePose, frame_probe_poses, invert_rigid
+from husp.cases.geometry import ProbePose
 from husp.rotations import matrix_to_euler_zyx
 
 MAX_HISTORY = 200
+POSE_KEYS = ("x_mm", "y_mm", "roll_deg", "pitch_deg", "yaw_deg")
 DEFAULT_TOLERANCE_MM = 5.0
 DEFAULT_TOLERANCE_DEG = 10.0
 #: contour colours offered for new structures, in turn
@@ -52,7 +54,7 @@ class EditSession:
     undo_stack: list[Snapshot] = field(default_factory=list)
     redo_stack: list[Snapshot] = field(default_factory=list)
     saved_doc: dict | None = None
-    _sweep: tuple | None = field(default=None, repr=False)
+    _frames_engine: tuple | None = field(default=None, repr=False)
 
     @classmethod
     def of(cls, case: Case, source: Path | None = None) -> EditSession:
@@ -125,32 +127,31 @@ class EditSession:
     def dirty(self) -> bool:
         return self.doc != self.saved_doc
 
+    def _engine(self) -> ImageEngine:
+        """The trainee's image engine on the frames (what they show where), once per base."""
+        if self._frames_engine is None or self._frames_engine[0] is not self.base:
+            self._frames_engine = (self.base, ImageEngine(self.base, source="frame"))
+        return self._frames_engine[1]
+
     def sweep(self) -> list[list[float]]:
         """Each frame's recorded pose on the pad, [x_mm, y_mm, yaw_deg] (the pad shows the
-        sweep); computed once per base."""
-        if self._sweep is None or self._sweep[0] is not self.base:
-            frames = self.base.frames
-            out = []
-            if frames is not None:
-                to_pad = invert_rigid(np.asarray(self.base.pad.pad_to_recording))
-                pos, rot = frame_probe_poses(to_pad @ frames.image_to_recording, frames.width)
-                for p, r in zip(pos, rot, strict=True):
-                    out.append([round(float(p[0]), 2), round(float(p[1]), 2),
-                                round(matrix_to_euler_zyx(r)[2], 2)])  # fmt: skip
-            self._sweep = (self.base, out)
-        return self._sweep[1]
+        sweep)."""
+        if self.base.frames is None:
+            return []
+        e = self._engine()
+        yaws = [matrix_to_euler_zyx(r)[2] for r in e.frame_rotations]
+        return [
+            [round(float(p[0]), 2), round(float(p[1]), 2), round(y, 2)]
+            for p, y in zip(e.frame_positions, yaws, strict=True)
+        ]
 
     def frame_pose(self, n: int) -> ProbePose:
         """The pose on the pad that frame n was recorded at."""
         frames = self.base.frames
         if frames is None or not 0 <= n < frames.count:
             raise EditError(f"no frame {n}")
-        to_pad = (
-            invert_rigid(np.asarray(self.base.pad.pad_to_recording)) @ frames.image_to_recording[n]
-        )
-        pos, rot = frame_probe_poses(to_pad[None], frames.width)
-        roll, pitch, yaw = matrix_to_euler_zyx(rot[0])
-        return ProbePose(*(round(float(v), 3) for v in (pos[0, 0], pos[0, 1], roll, pitch, yaw)))
+        p = self._engine().frame_pose(n)
+        return ProbePose(*(round(float(getattr(p, k)), 3) for k in POSE_KEYS))
 
 
 # --- the operations: each edits `doc` in place (a copy), may return a new base -------------

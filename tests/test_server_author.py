@@ -1,0 +1,86 @@
+"""The studio's HTTP side (husp/server/author.py) on the real server on loopback: off under
+`husp serve`, the Origin check on its POSTs, bad uploads and bad edits answered with the
+reason and nothing lost, the live probe pose as a target, save and export."""
+
+import io
+import zipfile
+
+import aiohttp
+import pytest
+
+from husp.cases import load_case
+from tests.server_helpers import running_server
+
+pytestmark = pytest.mark.timeout(60)
+
+
+async def test_the_studio_is_off_under_husp_serve(tmp_path, tiny_library):
+    async with running_server(tmp_path, tiny_library) as (base, _hub):
+        async with aiohttp.ClientSession() as s:
+            async with s.get(f"{base}/api/author") as r:
+                assert r.status == 404
+                assert "husp author" in await r.text()
+            async with s.post(f"{base}/api/author/save") as r:
+                assert r.status == 404
+
+
+async def test_a_foreign_page_cannot_edit(tmp_path, tiny_library):
+    async with running_server(tmp_path, tiny_library, authoring=True) as (base, _hub):
+        async with aiohttp.ClientSession() as s:
+            for path in ("open", "op", "save", "upload?name=x.mha"):
+                r = await s.post(
+                    f"{base}/api/author/{path}", json={}, headers={"Origin": "http://evil.test"}
+                )
+                assert r.status == 403, path
+
+
+async def test_a_file_that_is_not_a_recording_is_refused_with_its_name(tmp_path, tiny_library):
+    async with running_server(tmp_path, tiny_library, authoring=True) as (base, _hub):
+        async with aiohttp.ClientSession() as s:
+            r = await s.post(f"{base}/api/author/upload?name=scan.mha", data=b"not a sequence")
+            up = await r.json()
+            assert r.status == 200 and up["kind"] == "recording"
+            r = await s.post(f"{base}/api/author/import", json={"upload": up["upload"]})
+            assert r.status == 422
+            assert "scan.mha" in (await r.json())["error"]
+            r = await s.post(f"{base}/api/author/upload?name=../x.mha", data=b"x")
+            assert r.status == 400
+            r = await s.post(f"{base}/api/author/import", json={"upload": "nope"})
+            assert r.status == 404
+            assert (await (await s.get(f"{base}/api/author")).json())["session"] is None
+
+
+async def test_edit_a_library_case_with_the_probe_then_save_and_export(tmp_path, tiny_library):
+    async with running_server(tmp_path, tiny_library, authoring=True) as (base, hub):
+        async with aiohttp.ClientSession() as s:
+            r = await s.post(f"{base}/api/author/op", json={"op": "set"})
+            assert r.status == 409  # nothing open yet
+            st = await (await s.post(f"{base}/api/author/open", json={"id": "tiny"})).json()
+            assert st["session"]["frames"]["count"] == 5 and st["session"]["problems"] == []
+            # a bad edit: 400 with the reason, the case as it was
+            r = await s.post(f"{base}/api/author/op", json={"op": "remove_target", "index": 3})
+            assert r.status == 400 and "no index number 3" in (await r.json())["error"]
+            r = await s.post(f"{base}/api/author/op", data=b"{not json")
+            assert r.status == 400
+            # the live pose becomes a target
+            hub.slot.update("manual", x_mm=4.0, y_mm=-2.5, yaw_deg=30.0)
+            op = {"op": "add_target", "from": "probe", "title": "Here"}
+            st = await (await s.post(f"{base}/api/author/op", json=op)).json()
+            t = st["session"]["doc"]["targets"][-1]
+            assert t["title"] == "Here"
+            assert (t["pose"]["x_mm"], t["pose"]["y_mm"], t["pose"]["yaw_deg"]) == (4, -2.5, 30)
+            assert st["session"]["can_undo"] and st["session"]["dirty"]
+            st = await (await s.post(f"{base}/api/author/save")).json()
+            assert st["session"]["version"] == 1 and not st["session"]["dirty"]
+            saved = load_case(tiny_library / "tiny")
+            assert [x.title for x in saved.targets][-1] == "Here"
+            assert (tiny_library / ".versions" / "tiny" / "v0").is_dir()  # the original kept
+            r = await s.get(f"{base}/api/author/export")
+            assert r.status == 200 and "tiny.zip" in r.headers["Content-Disposition"]
+            out = tmp_path / "shared.zip"
+            out.write_bytes(await r.read())
+            assert zipfile.is_zipfile(io.BytesIO(out.read_bytes()))
+            assert load_case(out).targets[-1].title == "Here"
+            r = await s.get(f"{base}/api/author/frames/2")
+            assert len(await r.read()) == 20 * 30
+            assert (await s.get(f"{base}/api/author/frames/99")).status == 404
