@@ -263,3 +263,35 @@ def test_a_kill_at_any_moment_of_a_save_leaves_the_whole_old_or_the_whole_new_ca
     for kept in (lib / VERSIONS / "tiny").iterdir():
         load_case(kept)
     assert len(titles) > 2  # the kills did land after some saves went through
+
+
+# --- place on the body, crop (husp.cases.placement / crop through the session) --------------
+
+
+def test_placing_on_the_body_turns_the_targets_with_the_pad_and_undo_puts_it_back(session):
+    pose_before = dict(session.doc["targets"][0]["pose"])
+    session.apply({"op": "place_on_body", "region": "forearm", "side": "right", "sweep": "lateral"})
+    d = session.doc
+    assert (d["body_region"], d["side"], d["axis_words"]["plus_y"]) == (
+        "forearm",
+        "right",
+        "toward the ulnar side",
+    )
+    assert d["targets"][0]["pose"] != pose_before  # the pad turned under it
+    assert session.problems() == []
+    with pytest.raises(EditError, match="region"):
+        session.apply({"op": "place_on_body", "region": "moon", "side": "left", "sweep": "distal"})
+    session.undo()
+    assert session.doc["targets"][0]["pose"] == pose_before
+    assert session.doc["axis_words"] is None
+
+
+def test_cropping_moves_the_outlines_with_the_image(session):
+    session.apply({"op": "set_keyframe", "structure": "nerve", "frame": 2, "polylines": [SQUARE]})
+    session.apply({"op": "crop", "box": [2, 1, 28, 19]})
+    assert (session.base.frames.width, session.base.frames.height) == (26, 18)
+    assert session.doc["keyframes"]["nerve"]["2"][0][0] == [0, 1]
+    with pytest.raises(EditError, match="crop"):
+        session.apply({"op": "crop", "box": [0, 0, 99, 99]})
+    session.undo()
+    assert session.base.frames.width == 30 and session.doc["keyframes"]["nerve"]["2"][0] == SQUARE

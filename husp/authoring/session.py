@@ -10,6 +10,7 @@ through invalid states) and the loader's message is shown next to the field unti
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
@@ -21,7 +22,7 @@ from husp.authoring.document import build_case, check, document_of
 from husp.authoring.keyframes import contours_at
 from husp.cases.engine import ImageEngine
 from husp.cases.errors import CaseError
-from husp.cases.format import STRUCTURE_KINDS, Case
+from husp.cases.format import STRUCTURE_KINDS, Case, Target
 from husp.cases.geometry import ProbePose
 from husp.rotations import matrix_to_euler_zyx
 
@@ -384,30 +385,35 @@ def op_copy_forward(session, doc, op):
 
 def op_place_on_body(session, doc, op):
     """The recording put on the body (husp.cases.placement.place_on_body): the pad gets
-    anatomical axes; region and side go into the header."""
-    try:
-        from husp.cases.placement import place_on_body
-    except ImportError:
-        raise EditError("place on body is not available in this version") from None
+    anatomical axes, the targets turn with it; region, side and the pad's words follow."""
+    from husp.cases.placement import place_on_body
+
     region = _arg(op, "region", str)
     side = _arg(op, "side", str)
     sweep = _arg(op, "sweep", str)
+    # the targets are the document's: they go through the placement with the case
+    targets = [
+        Target(str(i), "", ProbePose(**{k: float(t["pose"].get(k, 0.0)) for k in POSE_KEYS}), 1, 1)
+        for i, t in enumerate(doc["targets"])
+    ]
     try:
-        base = place_on_body(session.base, region, side, sweep)
+        base = place_on_body(
+            dataclasses.replace(session.base, targets=targets), region, side, sweep
+        )
     except (CaseError, ValueError) as e:
         raise EditError(f"place on body: {e}") from None
+    for t, moved in zip(doc["targets"], base.targets, strict=True):
+        t["pose"] = {k: round(float(getattr(moved.pose, k)), 3) for k in POSE_KEYS}
     doc["body_region"], doc["side"] = base.body_region, base.side
     doc["axis_words"] = dict(base.pad.axis_words) if base.pad.axis_words else None
-    return base
+    return dataclasses.replace(base, targets=session.base.targets)
 
 
 def op_crop(session, doc, op):
     """The frames cut to a box (husp.cases.crop; `box` [x0, y0, x1, y1] px, or none for the
     content box found in the images): the keyframes move with the image."""
-    try:
-        from husp.cases.crop import content_box, crop_case
-    except ImportError:
-        raise EditError("cropping is not available in this version") from None
+    from husp.cases.crop import content_box, crop_case
+
     if session.base.frames is None:
         raise EditError("crop: the case has no frames")
     box = op.get("box")

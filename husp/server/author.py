@@ -28,6 +28,8 @@ from husp.authoring.session import EditError, EditSession
 from husp.authoring.store import save_into_library
 from husp.cases.errors import CaseError
 from husp.cases.format import load_case
+from husp.cases.importers import SEQUENCE_SUFFIXES, import_recording
+from husp.cases.share import export_case, import_case
 from husp.server import shapes
 from husp.server.library import ARCHIVE_SUFFIXES
 from husp.server.middleware import json_response
@@ -152,10 +154,10 @@ async def author_upload(request: web.Request) -> web.Response:
 
 def _coordinate_frames(path: Path) -> list[str]:
     """The coordinate frames a recording's transforms name (for the reference picker)."""
-    try:
-        from husp.cases.importers import coordinate_frames
-    except ImportError:
-        return []
+    from husp.cases.importers import coordinate_frames
+
+    if not path.name.lower().endswith(SEQUENCE_SUFFIXES):
+        return []  # a capture's table or a DICOM cine: its poses are already placed
     try:
         return list(coordinate_frames(path))
     except (CaseError, OSError, ValueError):
@@ -163,18 +165,14 @@ def _coordinate_frames(path: Path) -> list[str]:
 
 
 def _import_recording(path: Path, reference: str | None):
-    from husp.cases.importers import import_recording
-
-    kwargs = {"progress": False}
-    if reference:
-        kwargs["reference"] = reference
-    try:
-        case, _report = import_recording(path, **kwargs)
-    except TypeError:  # an importer without the reference option
-        if reference:
-            raise CaseError(path.name, None, "this version cannot pick a reference frame") from None
-        case, _report = import_recording(path, progress=False)
+    case, _report = import_recording(path, progress=False, reference=reference or None)
     return case
+
+
+def _import_case(path: Path, library: Path) -> tuple[Path, object]:
+    """A shared case file into the library (husp.cases.share.import_case), opened."""
+    folder = import_case(path, library)
+    return folder, load_case(folder)
 
 
 async def author_import(request: web.Request) -> web.Response:
@@ -191,17 +189,20 @@ async def author_import(request: web.Request) -> web.Response:
     if reference is not None and not isinstance(reference, str):
         return _bad("import: 'reference' must be a frame name")
     async with studio.lock:
+        source = None
         try:
             if path.name.lower().endswith(ARCHIVE_SUFFIXES):
-                case = await _run(load_case, path)
+                source, case = await _run(_import_case, path, studio.library)
             else:
                 case = await _run(_import_recording, path, reference)
         except CaseError as e:
             return _bad(f"{path.name} cannot be imported: {e}", 422)
         except (OSError, ValueError) as e:
             return _bad(f"{path.name} cannot be imported: {e}", 422)
-        studio.session = EditSession.of(case)
-        studio.saved = None
+        studio.session = EditSession.of(case, source=source)
+        studio.saved = source
+    if source is not None:
+        await _run(request.app[HUB].library.scan)
     return _state(request, studio)
 
 
@@ -272,10 +273,6 @@ async def author_save(request: web.Request) -> web.Response:
 
 
 def _export(case_dir: Path, out: Path) -> Path:
-    try:
-        from husp.cases.share import export_case
-    except ImportError:
-        from husp.cases.format import pack_case as export_case
     return Path(export_case(case_dir, out))
 
 

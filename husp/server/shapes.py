@@ -239,12 +239,15 @@ def author_state(session, library, saved) -> dict:
     geometry, the loader's problems, history and save state."""
     from husp.authoring.session import PALETTE
     from husp.cases.format import SIDES, STRUCTURE_KINDS
+    from husp.cases.placement import BODY_REGIONS, SWEEPS
 
     out: dict = {
         "library": str(library),
         "kinds": list(STRUCTURE_KINDS),
         "sides": list(SIDES),
         "palette": list(PALETTE),
+        "regions": list(BODY_REGIONS),
+        "sweeps": list(SWEEPS),
         "session": None,
     }
     if session is None:

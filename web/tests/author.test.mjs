@@ -30,8 +30,11 @@ const logs = [];
 const studio = () => page.evaluate(() => window.huspAuthor.state?.session ?? null);
 const idle = () => until("the studio idle", () => page.evaluate(() => window.huspAuthor.busy === 0));
 
-/** Clicks the outline's points (frame pixels) on the frame canvas, then the first again. */
-async function drawOutline(points) {
+/** Clicks the outline's points (fractions of the frame's width and height) on the frame
+ *  canvas, then the first again. */
+async function drawOutline(fractions) {
+  const { width, height } = (await studio()).frames;
+  const points = fractions.map(([u, v]) => [u * width, v * height]);
   await page.click("[data-testid=draw]");
   for (const [c, r] of [...points, points[0]]) {
     const xy = await page.evaluate(
@@ -105,6 +108,28 @@ test("import the PLUS recording, with the reference frame picked", { skip }, asy
   assert.equal((await studio()).doc.id, CASE_ID);
 });
 
+test("crop the black borders and place the recording on the body", { skip }, async () => {
+  const before = (await studio()).frames;
+  await page.click("[data-testid=crop]");
+  await idle();
+  const after = (await studio()).frames;
+  assert.ok(
+    after.width < before.width && after.height <= before.height,
+    `${before.width}x${before.height} -> ${after.width}x${after.height}`,
+  );
+  await page.selectOption("[data-key=place-region]", "forearm");
+  await page.selectOption("[data-key=place-side]", "left");
+  await page.selectOption("[data-key=place-sweep]", "proximal");
+  await page.click("[data-testid=place]");
+  await idle();
+  const s = await studio();
+  assert.equal(s.doc.body_region, "forearm");
+  assert.equal(s.doc.side, "left");
+  assert.equal(s.doc.axis_words.plus_x, "proximally");
+  assert.deepEqual(s.problems, []);
+  await page.screenshot({ path: join(SHOTS, "author-case.png") });
+});
+
 test("two structures, outlined on keyframes; the frames between are blended; copy forward", { skip }, async () => {
   await tab("structures");
   await page.click("[data-testid=add-structure]");
@@ -135,36 +160,39 @@ test("two structures, outlined on keyframes; the frames between are blended; cop
   await page.locator("[data-testid=select-structure]").nth(0).click();
   await goFrame(3);
   await drawOutline([
-    [200, 330],
-    [600, 320],
-    [610, 380],
-    [210, 390],
+    [0.1, 0.55],
+    [0.8, 0.53],
+    [0.82, 0.63],
+    [0.12, 0.65],
   ]);
   await goFrame(15);
   await drawOutline([
-    [220, 350],
-    [620, 340],
-    [630, 400],
-    [230, 410],
+    [0.12, 0.58],
+    [0.84, 0.56],
+    [0.86, 0.66],
+    [0.14, 0.68],
   ]);
   s = await studio();
+  assert.equal(await page.textContent("[data-testid=banner]"), "");
   assert.deepEqual(Object.keys(s.doc.keyframes["bone surface"]).sort(), ["15", "3"]);
   await goFrame(9);
   const blended = await until("the blended outline", () => page.evaluate(() => window.huspFrame.outlineOf("bone surface")?.contour));
   assert.equal(blended.keyframe, false);
-  const ys = blended.polylines[0].map((p) => p[1]);
-  assert.ok(Math.min(...ys) > 320 && Math.max(...ys) < 410, `blended rows ${Math.min(...ys)}..${Math.max(...ys)}`);
+  const h = s.frames.height;
+  const ys = blended.polylines[0].map((p) => p[1] / h);
+  assert.ok(Math.min(...ys) > 0.53 && Math.max(...ys) < 0.68, `blended rows ${Math.min(...ys)}..${Math.max(...ys)} of the height`);
+  assert.ok(Math.min(...ys) < 0.56 && Math.max(...ys) > 0.64, "the blend is not between its keyframes");
 
-  // muscle layer: one outline on frame 8, copied forward onto frames 9..12
+  // muscle layer: one outline on frame 0, copied forward onto every frame after it
   await page.locator("[data-testid=select-structure]").nth(1).click();
-  await goFrame(8);
+  await goFrame(0);
   await drawOutline([
-    [150, 120],
-    [650, 110],
-    [660, 200],
-    [160, 210],
+    [0.05, 0.2],
+    [0.9, 0.18],
+    [0.92, 0.33],
+    [0.07, 0.35],
   ]);
-  await page.fill("#copy-count", "4");
+  await page.fill("#copy-count", "20");
   await page.click("[data-testid=copy-forward]");
   await idle();
   s = await studio();
@@ -172,7 +200,7 @@ test("two structures, outlined on keyframes; the frames between are blended; cop
     Object.keys(s.doc.keyframes["muscle layer"])
       .map(Number)
       .sort((a, b) => a - b),
-    [8, 9, 10, 11, 12],
+    [...Array(21).keys()],
   );
   await goFrame(9);
   await page.screenshot({ path: join(SHOTS, "author-outlines.png") });
@@ -270,7 +298,7 @@ test("as a trainee: the box turns green at the authored target and the outlines 
     "green at the target",
     async () => {
       const m = await page.evaluate(() => window.husp.lastMeta);
-      return m?.target?.state === "at" && m;
+      return m?.target?.state === "at" && (m.contours ?? []).length > 0 && m;
     },
     30000,
   );

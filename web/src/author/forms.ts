@@ -24,13 +24,6 @@ const TEACHING: [keyof AuthorSession["doc"]["teaching"], string][] = [
   ["reading", "Reading the image"],
   ["mistakes", "Common mistakes"],
 ];
-const REGIONS = ["wrist", "forearm", "elbow", "shoulder", "thigh", "knee", "groin", "ankle", "neck", "phantom"];
-const SWEEPS: [string, string][] = [
-  ["proximal", "the sweep runs proximally"],
-  ["distal", "the sweep runs distally"],
-  ["medial", "the sweep runs medially"],
-  ["lateral", "the sweep runs laterally"],
-];
 
 function field(label: string, input: HTMLElement, key: string): HTMLElement {
   input.dataset.field = key;
@@ -78,6 +71,19 @@ function button(label: string, onClick: () => void, testid?: string, title?: str
   return b;
 }
 
+/** The input of a field, or of the nearest field holding it (targets[0].required_structures[1]
+ *  → targets[0].required_structures). */
+function fieldElement(root: HTMLElement, key: string): HTMLElement | null {
+  for (let k = key; k;) {
+    const el = root.querySelector<HTMLElement>(`[data-field="${CSS.escape(k)}"]`);
+    if (el) return el;
+    const up = k.replace(/(\[\d+\]|\.[^.[\]]+)$/, "");
+    if (up === k) break;
+    k = up;
+  }
+  return null;
+}
+
 /** The loader's messages, each under the input of its field (or on top when no input). */
 export function showProblems(root: HTMLElement, problems: AuthorProblem[]): void {
   root.querySelectorAll(".problem, .problem-bar").forEach((e) => e.remove());
@@ -85,7 +91,7 @@ export function showProblems(root: HTMLElement, problems: AuthorProblem[]): void
     let key = p.field ?? "";
     const m = p.file.match(/(anatomy|reading|mistakes)\.md$/);
     if (m) key = `teaching.${m[1]}`;
-    const el = key ? root.querySelector<HTMLElement>(`[data-field="${CSS.escape(key)}"]`) : null;
+    const el = key ? fieldElement(root, key) : null;
     const note = h("div", el ? "problem" : "problem-bar", el ? p.message : p.text);
     note.dataset.testid = "problem";
     note.setAttribute("role", "alert");
@@ -132,9 +138,10 @@ function renderCase(body: HTMLElement, s: AuthorSession, state: AuthorState, hoo
       "Say where the recording was taken, and which way its sweep ran: the 3D view and the path then speak in the body's words.",
     ),
   );
+  const regions = state.regions;
   const region = select(
-    REGIONS.map((r) => [r, r]),
-    REGIONS.includes(d.body_region) ? d.body_region : "wrist",
+    regions.map((r) => [r, r]),
+    regions.includes(d.body_region) ? d.body_region : regions[0],
     () => {},
     "place-region",
   );
@@ -147,7 +154,12 @@ function renderCase(body: HTMLElement, s: AuthorSession, state: AuthorState, hoo
     () => {},
     "place-side",
   );
-  const sweep = select(SWEEPS, "proximal", () => {}, "place-sweep");
+  const sweep = select(
+    state.sweeps.map((w) => [w, `the probe moved ${w}ly`]),
+    state.sweeps[0],
+    () => {},
+    "place-sweep",
+  );
   body.append(
     field("Region", region, "place.region"),
     field("Side", side, "place.side"),
@@ -211,7 +223,7 @@ function renderStructures(body: HTMLElement, s: AuthorSession, state: AuthorStat
         colour,
         button("✕", () => hooks.edit({ op: "remove_structure", index: i }), "remove-structure", "Remove the structure"),
       ),
-      h("div", "muted small", keys.length ? `keyframes ◆ ${keys.join(", ")}` : "no outline yet"),
+      h("div", "muted small", keys.length ? `keyframes ◆ on frames ${keys.map((k) => k + 1).join(", ")}` : "no outline yet"),
     );
     body.append(card);
   });

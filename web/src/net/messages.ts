@@ -431,6 +431,9 @@ export interface AuthorState {
   kinds: string[];
   sides: string[];
   palette: string[];
+  /** the regions and sweep directions place_on_body takes */
+  regions: string[];
+  sweeps: string[];
   session: AuthorSession | null;
 }
 
