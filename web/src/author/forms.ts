@@ -333,7 +333,8 @@ function renderTeaching(body: HTMLElement, s: AuthorSession, hooks: FormHooks): 
       window.clearTimeout(teachTimer);
       if (area.value !== s.doc.teaching[key]) hooks.edit({ op: "set_teaching", key, text: area.value });
     });
-    const f = h("label", "field", h("span", null, label), area);
+    const f = h("label", "field", area);
+    area.setAttribute("aria-label", label);
     f.style.gridTemplateColumns = "1fr";
     body.append(h("h3", null, label), f, preview);
   }

@@ -109,10 +109,10 @@ function show(state: AuthorState): void {
   page.state = state;
   const s = state.session;
   for (const id of ["btn-undo", "btn-redo", "btn-save"]) byId<HTMLButtonElement>(id).disabled = !s;
+  byId("btn-export").classList.toggle("disabled", !s?.saved);
   if (!s) return;
   byId<HTMLButtonElement>("btn-undo").disabled = !s.can_undo;
   byId<HTMLButtonElement>("btn-redo").disabled = !s.can_redo;
-  byId("btn-export").classList.toggle("disabled", !s.saved);
   byId("save-state").textContent = `${s.doc.id} · version ${s.version}${s.dirty || !s.saved ? " · not saved" : " · saved"}`;
   document.title = `${s.doc.title || s.doc.id} — HUSP studio`;
   const names = s.doc.structures.map((x) => x.name);
