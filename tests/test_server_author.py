@@ -81,6 +81,14 @@ async def test_edit_a_library_case_with_the_probe_then_save_and_export(tmp_path,
             out.write_bytes(await r.read())
             assert zipfile.is_zipfile(io.BytesIO(out.read_bytes()))
             assert load_case(out).targets[-1].title == "Here"
+            # the tiny case has a volume: resliced where the probe is, a new image elsewhere
+            r = await s.get(f"{base}/api/author/reslice")
+            w, h = int(r.headers["X-Width"]), int(r.headers["X-Height"])
+            here = await r.read()
+            assert (w, h) == (21, 17) and len(here) == w * h
+            hub.slot.update("manual", x_mm=-3.0, y_mm=1.0, yaw_deg=0.0)
+            there = await (await s.get(f"{base}/api/author/reslice")).read()
+            assert there != here
             r = await s.get(f"{base}/api/author/frames/2")
             assert len(await r.read()) == 20 * 30
             assert (await s.get(f"{base}/api/author/frames/99")).status == 404

@@ -56,6 +56,7 @@ class EditSession:
     redo_stack: list[Snapshot] = field(default_factory=list)
     saved_doc: dict | None = None
     _frames_engine: tuple | None = field(default=None, repr=False)
+    _reslice_engine: tuple | None = field(default=None, repr=False)
 
     @classmethod
     def of(cls, case: Case, source: Path | None = None) -> EditSession:
@@ -130,9 +131,20 @@ class EditSession:
 
     def _engine(self) -> ImageEngine:
         """The trainee's image engine on the frames (what they show where), once per base."""
+        if self.base.frames is None:
+            raise EditError("this case has no frames")
         if self._frames_engine is None or self._frames_engine[0] is not self.base:
             self._frames_engine = (self.base, ImageEngine(self.base, source="frame"))
         return self._frames_engine[1]
+
+    def reslice(self, pose: ProbePose) -> np.ndarray:
+        """The volume resliced at `pose` (the trainee's reslice image there); EditError for a
+        case without a volume."""
+        if self.base.volume is None:
+            raise EditError("this case has no volume to reslice")
+        if self._reslice_engine is None or self._reslice_engine[0] is not self.base:
+            self._reslice_engine = (self.base, ImageEngine(self.base, source="reslice"))
+        return self._reslice_engine[1].render(pose).pixels
 
     def sweep(self) -> list[list[float]]:
         """Each frame's recorded pose on the pad, [x_mm, y_mm, yaw_deg] (the pad shows the

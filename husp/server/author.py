@@ -28,6 +28,7 @@ from husp.authoring.session import EditError, EditSession
 from husp.authoring.store import save_into_library
 from husp.cases.errors import CaseError
 from husp.cases.format import load_case
+from husp.cases.geometry import ProbePose
 from husp.cases.importers import SEQUENCE_SUFFIXES, import_recording
 from husp.cases.share import export_case, import_case
 from husp.server import shapes
@@ -307,6 +308,23 @@ async def author_frame(request: web.Request) -> web.Response:
     data = np.ascontiguousarray(frames.pixels[n], dtype=np.uint8).tobytes()
     size = {"X-Width": str(frames.width), "X-Height": str(frames.height)}
     return web.Response(body=data, content_type="application/octet-stream", headers=size)
+
+
+async def author_reslice(request: web.Request) -> web.Response:
+    """The case's volume resliced at the live probe pose: raw uint8 grey, X-Width x X-Height,
+    row 0 at the skin. 409 for a case without a volume."""
+    studio = _studio(request)
+    session = _session(studio)
+    p = request.app[HUB].slot.pose
+    pose = ProbePose(p.x_mm, p.y_mm, p.roll_deg, p.pitch_deg, p.yaw_deg)
+    try:
+        px = await _run(session.reslice, pose)
+    except EditError as e:
+        return _bad(str(e), 409)
+    h, w = px.shape
+    size = {"X-Width": str(w), "X-Height": str(h)}
+    body = np.ascontiguousarray(px, dtype=np.uint8).tobytes()
+    return web.Response(body=body, content_type="application/octet-stream", headers=size)
 
 
 async def author_contours(request: web.Request) -> web.Response:

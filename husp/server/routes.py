@@ -135,6 +135,7 @@ ROUTES = [
     ("GET", "/api/author/export", author.author_export),
     ("GET", "/api/author/frames/{n}", author.author_frame),
     ("GET", "/api/author/frames/{n}/contours", author.author_contours),
+    ("GET", "/api/author/reslice", author.author_reslice),
     ("GET", "/{path:.*}", static_handler),
 ]
 

@@ -8,11 +8,11 @@
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { existsSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
+import { cpSync, existsSync, mkdtempSync, readFileSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join, resolve } from "node:path";
 import { launch } from "./browser.mjs";
-import { REPO, SHOTS, until, startServer } from "./helpers.mjs";
+import { REPO, SHOTS, until, startServer, ensureCases } from "./helpers.mjs";
 
 const SHARED = process.env.HUSP_SHARED ?? resolve(REPO, "..", "shared");
 const RECORDING = join(SHARED, "data", "plus", "TestImages", "BoneUltrasound_L14.igs.mha");
@@ -21,6 +21,7 @@ if (MISSING && process.env.CI === "true") throw new Error(`${RECORDING} missing 
 const skip = MISSING ? `shared data not found: ${RECORDING}` : false;
 
 const CASE_ID = "bone-l14-studio";
+const VOLUME_CASE = "wrist-carpal-tunnel";
 let server;
 let browser;
 let page;
@@ -67,6 +68,8 @@ async function tab(name) {
 before(async () => {
   if (skip) return;
   library = mkdtempSync(join(tmpdir(), "husp-author-lib-"));
+  // a bundled case beside it: one with a volume, to reslice
+  cpSync(join(ensureCases(), VOLUME_CASE), join(library, VOLUME_CASE), { recursive: true });
   server = await startServer({ command: "author", probe: "virtual", cases: library, logs });
   browser = await launch({ width: 1440, height: 900 });
   page = browser.page;
@@ -309,4 +312,34 @@ test("as a trainee: the box turns green at the authored target and the outlines 
   // and away from it, no longer green
   await page.evaluate(([x, y]) => window.huspMouse.set(x + 40, y), [t.pose.x_mm, t.pose.y_mm]);
   await until("not green away from it", async () => (await page.evaluate(() => window.husp.lastMeta))?.target?.state !== "at");
+});
+
+test("a case with a volume: open it from the library and reslice it where the probe is", { skip }, async () => {
+  await page.goto(`${server.base}/author.html`);
+  await until("the library listed", () =>
+    page.evaluate((id) => [...document.querySelectorAll("#open-select option")].some((o) => o.value === id), VOLUME_CASE),
+  );
+  await page.selectOption("[data-testid=open-select]", VOLUME_CASE);
+  const s = await until("the case open", async () => {
+    const x = await studio();
+    return x?.doc.id === VOLUME_CASE && x;
+  });
+  assert.ok(s.has_volume);
+  await page.click("[data-testid=reslice]");
+  const size = [Math.round(s.probe.width_mm / s.probe.mm_per_px) + 1, Math.round(s.probe.depth_mm / s.probe.mm_per_px) + 1];
+  await until("the reslice shown", () => page.evaluate(([w, h]) => window.huspFrame.width === w && window.huspFrame.height === h, size));
+  const sum = () =>
+    page.evaluate(() => {
+      const c = document.querySelector("[data-testid=frame-canvas]");
+      const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+      let t = 0;
+      for (let i = 0; i < d.length; i += 4) t += d[i];
+      return t;
+    });
+  const before = await sum();
+  assert.ok(before > 0, "the reslice is black");
+  const xy = await page.evaluate(([x, y]) => window.huspZone.screenOf(x, y), [s.doc.targets[1].pose.x_mm, s.doc.targets[1].pose.y_mm]);
+  await page.mouse.click(xy[0], xy[1]);
+  await until("a new slice where the probe went", async () => (await sum()) !== before);
+  await page.screenshot({ path: join(SHOTS, "author-reslice.png") });
 });

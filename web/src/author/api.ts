@@ -45,3 +45,10 @@ export async function framePixels(n: number): Promise<Uint8Array> {
 export async function frameContours(n: number): Promise<AuthorContours> {
   return answer(await fetch(`/api/author/frames/${n}/contours`));
 }
+
+/** The case's volume resliced at the live probe pose. */
+export async function reslicePixels(): Promise<{ px: Uint8Array; width: number; height: number }> {
+  const r = await fetch("/api/author/reslice");
+  if (!r.ok) throw new StudioError(`reslice: ${await r.text()}`);
+  return { px: new Uint8Array(await r.arrayBuffer()), width: Number(r.headers.get("X-Width")), height: Number(r.headers.get("X-Height")) };
+}

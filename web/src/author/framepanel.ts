@@ -50,14 +50,30 @@ export class FramePanel {
       this.width = this.canvas.width = this.image.width = width;
       this.height = this.canvas.height = this.image.height = height;
     }
-    const img = this.image.getContext("2d")!.createImageData(width, height);
+    this.paint(px);
+    this.outlines = Object.entries(cs.contours).map(([name, contour]) => ({ name, colour: this.colourOf(name), contour }));
+    this.draw();
+  }
+
+  /** Shows an image that is not a frame (the volume resliced at the probe): no outlines,
+   *  nothing to draw on. */
+  showImage(px: Uint8Array, width: number, height: number): void {
+    this.loadSeq++;
+    this.width = this.canvas.width = this.image.width = width;
+    this.height = this.canvas.height = this.image.height = height;
+    this.paint(px);
+    this.outlines = [];
+    this.drawing = null;
+    this.draw();
+  }
+
+  private paint(px: Uint8Array): void {
+    const img = this.image.getContext("2d")!.createImageData(this.width, this.height);
     for (let i = 0; i < px.length; i++) {
       img.data[4 * i] = img.data[4 * i + 1] = img.data[4 * i + 2] = px[i];
       img.data[4 * i + 3] = 255;
     }
     this.image.getContext("2d")!.putImageData(img, 0, 0);
-    this.outlines = Object.entries(cs.contours).map(([name, contour]) => ({ name, colour: this.colourOf(name), contour }));
-    this.draw();
   }
 
   /** The outlines again (after an edit), on the same frame. */

@@ -8,7 +8,7 @@ import "./author.css";
 import { Link } from "../net/socket";
 import type { AuthorState, CaseSummary, Pose } from "../net/messages";
 import { byId, h } from "../panels/dom";
-import { getState, post, upload, StudioError } from "./api";
+import { getState, post, reslicePixels, upload, StudioError } from "./api";
 import { FramePanel } from "./framepanel";
 import { PadZone } from "./padzone";
 import { renderTab, showProblems, type Op, type Tab } from "./forms";
@@ -59,8 +59,31 @@ function movePad(x: number, y: number): void {
   padPos = [x, y];
   link.send({ type: "pad", x_mm: x, y_mm: y });
 }
+// Reslice at probe: the volume's image where the probe is, fetched again as it moves
+let reslicing = false;
+let resliceBusy = false;
+async function showReslice(): Promise<void> {
+  if (!reslicing || resliceBusy) return;
+  resliceBusy = true;
+  try {
+    const r = await reslicePixels();
+    if (reslicing) frames.showImage(r.px, r.width, r.height);
+  } catch (e) {
+    say(String(e));
+  } finally {
+    resliceBusy = false;
+  }
+}
+byId("btn-reslice").addEventListener("click", () => {
+  reslicing = !reslicing;
+  byId("btn-reslice").classList.toggle("on", reslicing);
+  if (reslicing) void showReslice();
+  else void showFrame(page.frame);
+});
+
 link.on("pose", (msg) => {
   page.pose = msg.pose;
+  void showReslice();
   zone.probe = msg.pose;
   zone.draw();
   const p = msg.pose;
@@ -119,9 +142,11 @@ function show(state: AuthorState): void {
   if (!page.structure || !names.includes(page.structure)) page.structure = names[0] ?? null;
   if (page.target >= s.doc.targets.length) page.target = Math.max(0, s.doc.targets.length - 1);
   frames.selected = page.structure;
-  byId("draw-structure").textContent = page.structure ?? "– (add one under Structures)";
+  byId("draw-structure").textContent = page.structure ?? "none yet";
+  byId("btn-reslice").classList.toggle("hidden", !s.has_volume);
+  if (!s.has_volume) reslicing = false;
   const f = s.frames;
-  if (f) {
+  if (f && !reslicing) {
     slider.max = String(f.count - 1);
     if (!had || page.frame >= f.count) page.frame = Math.min(page.frame, f.count - 1);
     slider.value = String(page.frame);
@@ -184,6 +209,10 @@ function renderForms(): void {
 async function showFrame(n: number): Promise<void> {
   const f = page.state?.session?.frames;
   if (!f) return;
+  if (reslicing) {
+    reslicing = false; // the slider brings the frames back
+    byId("btn-reslice").classList.remove("on");
+  }
   page.frame = n;
   byId("frame-out").textContent = `${n + 1} / ${f.count}`;
   const keyed = Object.values(page.state!.session!.doc.keyframes).some((k) => String(n) in k);
