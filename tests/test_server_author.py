@@ -92,3 +92,25 @@ async def test_edit_a_library_case_with_the_probe_then_save_and_export(tmp_path,
             r = await s.get(f"{base}/api/author/frames/2")
             assert len(await r.read()) == 20 * 30
             assert (await s.get(f"{base}/api/author/frames/99")).status == 404
+
+
+async def test_a_shared_case_file_is_imported_into_the_library_and_opened(tmp_path, tiny_library):
+    from husp.cases.share import export_case
+
+    shared = export_case(tiny_library / "tiny", tmp_path / "tiny.zip")
+    other = tmp_path / "other-library"
+    other.mkdir()
+    async with running_server(tmp_path, other, authoring=True) as (base, _hub):
+        async with aiohttp.ClientSession() as s:
+            r = await s.post(f"{base}/api/author/upload?name=tiny.zip", data=shared.read_bytes())
+            up = await r.json()
+            assert up["kind"] == "case" and up["frames"] == []
+            st = await (await s.post(f"{base}/api/author/import", json=up)).json()
+            assert st["session"]["doc"]["id"] == "tiny" and st["session"]["saved"]
+            assert load_case(other / "tiny").title == "Tiny test case"
+            # the same file again: the library keeps its case, the page gets the reason
+            up = await (
+                await s.post(f"{base}/api/author/upload?name=tiny.zip", data=shared.read_bytes())
+            ).json()
+            r = await s.post(f"{base}/api/author/import", json=up)
+            assert r.status == 422 and "in the library already" in (await r.json())["error"]

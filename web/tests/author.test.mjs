@@ -290,6 +290,24 @@ test("the teaching text with its live preview, then save (versioned)", { skip },
   assert.deepEqual(r.head, [0x50, 0x4b]);
 });
 
+test("a case file dropped on the page whose id is in the library is refused, saying so; the open case stays", { skip }, async () => {
+  // the exported file of the saved case, dropped back: its id is in the library already
+  await page.evaluate(async () => {
+    const bytes = await (await fetch("/api/author/export")).arrayBuffer();
+    const dt = new DataTransfer();
+    dt.items.add(new File([bytes], "bone-l14-studio.zip", { type: "application/zip" }));
+    for (const type of ["dragover", "drop"])
+      document.body.dispatchEvent(new DragEvent(type, { dataTransfer: dt, bubbles: true, cancelable: true }));
+  });
+  const text = await until("the refusal", async () => {
+    const t = await page.textContent("[data-testid=banner]");
+    return /already/.test(t) && t;
+  });
+  assert.match(text, /bone-l14-studio/);
+  assert.equal((await studio()).doc.id, CASE_ID, "the open case was lost");
+  assert.equal(await page.evaluate(() => document.body.classList.contains("dropping")), false);
+});
+
 test("as a trainee: the box turns green at the authored target and the outlines show", { skip }, async () => {
   const t = (await studio()).doc.targets[0];
   await page.goto(`${server.base}/?author-test#case=${CASE_ID}`);
