@@ -178,6 +178,22 @@ test("two structures, outlined on keyframes; the frames between are blended; cop
   s = await studio();
   assert.equal(await page.textContent("[data-testid=banner]"), "");
   assert.deepEqual(Object.keys(s.doc.keyframes["bone surface"]).sort(), ["15", "3"]);
+  // dragging a point of the outline on frame 15 moves it there (the keyframe is kept edited)
+  const before = (await studio()).doc.keyframes["bone surface"]["15"][0][0];
+  const at = await page.evaluate(([c, r]) => {
+    const cv = document.querySelector("[data-testid=frame-canvas]");
+    const b = cv.getBoundingClientRect();
+    const k = Math.min(b.width / cv.width, b.height / cv.height);
+    return [b.left + (b.width - cv.width * k) / 2 + c * k, b.top + (b.height - cv.height * k) / 2 + r * k, k];
+  }, before);
+  await page.mouse.move(at[0], at[1]);
+  await page.mouse.down();
+  await page.mouse.move(at[0] + 10 * at[2], at[1] + 6 * at[2], { steps: 4 });
+  await page.mouse.up();
+  await idle();
+  const moved = (await studio()).doc.keyframes["bone surface"]["15"][0];
+  assert.ok(Math.abs(moved[0][0] - before[0] - 10) < 1.5 && Math.abs(moved[0][1] - before[1] - 6) < 1.5, `${before} -> ${moved[0]}`);
+  assert.deepEqual(moved[moved.length - 1], moved[0], "the outline is no longer closed");
   await goFrame(9);
   const blended = await until("the blended outline", () => page.evaluate(() => window.huspFrame.outlineOf("bone surface")?.contour));
   assert.equal(blended.keyframe, false);
