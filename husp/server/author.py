@@ -144,7 +144,14 @@ async def author_upload(request: web.Request) -> web.Response:
                 return _bad("upload: the file is larger than 2 GiB", 413)
             fh.write(chunk)
     studio.upload_names[token] = path
-    kind = "case" if name.lower().endswith(ARCHIVE_SUFFIXES) else "recording"
+    lower = name.lower()
+    kind = (
+        "case"
+        if lower.endswith(ARCHIVE_SUFFIXES)
+        else "config"
+        if lower.endswith(".xml")
+        else "recording"
+    )
     frames: list[str] = []
     if kind == "recording":
         frames = await _run(_coordinate_frames, path)
@@ -165,8 +172,10 @@ def _coordinate_frames(path: Path) -> list[str]:
         return []  # the import itself will say what is wrong
 
 
-def _import_recording(path: Path, reference: str | None):
-    case, _report = import_recording(path, progress=False, reference=reference or None)
+def _import_recording(path: Path, reference: str | None, config: Path | None):
+    case, _report = import_recording(
+        path, config=config, progress=False, reference=reference or None
+    )
     return case
 
 
@@ -189,13 +198,19 @@ async def author_import(request: web.Request) -> web.Response:
     reference = body.get("reference")
     if reference is not None and not isinstance(reference, str):
         return _bad("import: 'reference' must be a frame name")
+    config = None  # a PLUS device-set XML uploaded beside it: the probe's calibration
+    if body.get("config") is not None:
+        token = body["config"]
+        config = studio.upload_names.get(token) if isinstance(token, str) else None
+        if config is None:
+            return _bad("import: no such configuration upload", 404)
     async with studio.lock:
         source = None
         try:
             if path.name.lower().endswith(ARCHIVE_SUFFIXES):
                 source, case = await _run(_import_case, path, studio.library)
             else:
-                case = await _run(_import_recording, path, reference)
+                case = await _run(_import_recording, path, reference, config)
         except CaseError as e:
             return _bad(f"{path.name} cannot be imported: {e}", 422)
         except (OSError, ValueError) as e:

@@ -16,6 +16,7 @@ import { REPO, SHOTS, until, startServer, ensureCases } from "./helpers.mjs";
 
 const SHARED = process.env.HUSP_SHARED ?? resolve(REPO, "..", "shared");
 const RECORDING = join(SHARED, "data", "plus", "TestImages", "BoneUltrasound_L14.igs.mha");
+const CONFIG = join(SHARED, "data", "plus", "ConfigFiles", "BoneUltrasound_L14_config.xml");
 const MISSING = !existsSync(RECORDING);
 if (MISSING && process.env.CI === "true") throw new Error(`${RECORDING} missing under CI=true`);
 const skip = MISSING ? `shared data not found: ${RECORDING}` : false;
@@ -94,11 +95,13 @@ test("import the PLUS recording, with the reference frame picked", { skip }, asy
   );
   if (await page.isVisible("#import-dialog[open]")) {
     assert.equal(await page.inputValue("[data-testid=import-reference]"), "Reference");
+    await page.setInputFiles("[data-testid=import-config]", CONFIG); // the probe's calibration
     await page.screenshot({ path: join(SHOTS, "author-import.png") });
     await page.click("[data-testid=import-go]");
   }
   const s = await until("the imported case", studio, 60000);
   assert.equal(s.frames.count, 21);
+  assert.ok(s.probe.mm_per_px > 0.05 && s.probe.mm_per_px < 0.3, `the calibration's scale: ${s.probe.mm_per_px} mm/px`);
   assert.equal(s.problems.length, 0, JSON.stringify(s.problems));
   await until("frame 1 drawn", () => page.evaluate(() => window.huspFrame.width > 0));
   await tab("case");

@@ -309,6 +309,10 @@ async function importFile(file: File): Promise<void> {
     return;
   }
   say(null);
+  if (up.kind === "config") {
+    say("A configuration XML goes with its recording: choose it in the import window, after the recording.");
+    return;
+  }
   if (up.kind === "case" || up.frames.length === 0) {
     await run(() => post("import", { upload: up.upload }));
     return;
@@ -325,7 +329,10 @@ byId("btn-import").addEventListener("click", async (e) => {
   e.preventDefault();
   if (!pending) return;
   try {
-    show(await post("import", { upload: pending, reference: byId<HTMLSelectElement>("import-reference").value }));
+    const xml = byId<HTMLInputElement>("import-config").files?.[0];
+    const config = xml ? (await upload(xml)).upload : null;
+    show(await post("import", { upload: pending, reference: byId<HTMLSelectElement>("import-reference").value, config }));
+    byId<HTMLInputElement>("import-config").value = "";
     dialog.close();
     say(null);
   } catch (err) {

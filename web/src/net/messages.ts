@@ -441,7 +441,7 @@ export interface AuthorState {
 export interface AuthorUpload {
   upload: string;
   name: string;
-  kind: "recording" | "case";
+  kind: "recording" | "case" | "config";
   size: number;
   frames: string[];
 }
