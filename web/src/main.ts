@@ -9,6 +9,7 @@ import { UltrasoundView } from "./views/ultrasound";
 import { PadView } from "./views/pad";
 import { Body3DView } from "./views/body3d";
 import { hasAnchor, regionAnchor } from "./views/anchors";
+import { loadCharts, SkinChart } from "./views/chart";
 import { PadMouse } from "./input/padmouse";
 import { listenKeys, type Action } from "./input/keymap";
 import { listenPadDrag } from "./input/paddrag";
@@ -29,6 +30,7 @@ const link = new Link(`${location.protocol === "https:" ? "wss" : "ws"}://${loca
 const us = new UltrasoundView(byId("us-host"));
 const pad = new PadView(byId("pad-host"));
 let body3d: Body3DView | null = null;
+const charts = loadCharts(); // where the bundled regions lie on the body model
 // ?3d=off leaves the 3D view out (for machines without a GPU: software GL is slow)
 if (query.get("3d") !== "off") {
   try {
@@ -242,11 +244,11 @@ async function selectCase(id: string): Promise<void> {
   caseList.close();
   if (body3d) {
     const anatomical = hasAnchor(info.body_region);
-    body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, [
-      (x0 + x1) / 2,
-      (y0 + y1) / 2,
-      0,
-    ]);
+    const centre: [number, number, number] = [(x0 + x1) / 2, (y0 + y1) / 2, 0];
+    // a bundled region has a skin chart (docs/body-registration.md); others an anchor
+    const chart = (await charts)?.regions[info.body_region.toLowerCase()];
+    if (chart && state.info?.id === id) body3d.setChart(new SkinChart(chart, info.side), info.pad.pad_to_recording, centre);
+    else body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, centre);
     void loadAnatomy(id);
   }
   renderPad();

@@ -7,6 +7,7 @@ import { GLTFLoader } from "three/examples/jsm/loaders/GLTFLoader.js";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import { STATE_COLOURS } from "../aids/box";
 import type { TargetState } from "../net/messages";
+import type { SkinChart } from "./chart";
 
 export interface AnatomyMesh {
   name: string;
@@ -37,6 +38,10 @@ const KIND_STYLE: Record<string, { opacity: number }> = {
 };
 
 const MIN_FRAME_MS = 40;
+const PLANE_DIVISIONS = 8; // the image plane bends with the skin chart: an 8 x 8 grid
+const FOLLOW_DISTANCE_M = 0.17; // the camera from the skin, so ~10 cm of body fills the view
+
+type V3 = [number, number, number];
 const SOFTWARE_MIN_FRAME_MS = 250;
 
 export class Body3DView {
@@ -54,6 +59,10 @@ export class Body3DView {
   private texture: THREE.CanvasTexture;
   private texSize: [number, number] = [0, 0];
   private skin: THREE.Object3D | null = null;
+  /** set for a region with a skin chart: the case's geometry is mapped onto the body through
+   *  it (pad -> recording frame -> chart), in metres; null: placed rigidly by an anchor, mm */
+  private chart: SkinChart | null = null;
+  private padToR = new THREE.Matrix4();
   private dirty = true;
   ok = true;
   software = false;
@@ -113,22 +122,19 @@ export class Body3DView {
 
     this.texture = new THREE.CanvasTexture(imageCanvas);
     this.texture.colorSpace = THREE.SRGBColorSpace;
-    const planeGeom = new THREE.BufferGeometry();
-    planeGeom.setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(12), 3));
-    planeGeom.setAttribute("uv", new THREE.Float32BufferAttribute([0, 1, 1, 1, 1, 0, 0, 0], 2));
-    planeGeom.setIndex([0, 1, 2, 0, 2, 3]);
+    const planeGeom = gridGeometry(PLANE_DIVISIONS);
     this.plane = new THREE.Mesh(
       planeGeom,
       new THREE.MeshBasicMaterial({ map: this.texture, side: THREE.DoubleSide, transparent: true, opacity: 0.9 }),
     );
     this.caseGroup.add(this.plane);
     this.planeOutline = new THREE.LineLoop(
-      new THREE.BufferGeometry().setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(12), 3)),
+      new THREE.BufferGeometry().setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(12 * PLANE_DIVISIONS), 3)),
       new THREE.LineBasicMaterial({ color: 0x7fb8ff }),
     );
     this.caseGroup.add(this.planeOutline);
     this.target = new THREE.LineLoop(
-      new THREE.BufferGeometry().setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(12), 3)),
+      new THREE.BufferGeometry().setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array(12 * PLANE_DIVISIONS), 3)),
       new THREE.LineDashedMaterial({ color: 0x35d07f, dashSize: 3, gapSize: 2 }),
     );
     this.target.visible = false;
@@ -208,6 +214,7 @@ export class Body3DView {
    *  cases), so body <- P = body <- R (anchor, mm -> m, the pad's centre on the anchor
    *  point) · R <- P (`padToRecording`, 4x4 rows). */
   setAnchor(a: RegionAnchor, padToRecording: number[][] | null, padCentreMm: [number, number, number]): void {
+    this.chart = null;
     const rp = new THREE.Matrix4();
     if (padToRecording) rp.set(...(padToRecording.flat() as Parameters<THREE.Matrix4["set"]>));
     const [ax, ay, az] = a.axes.map((v) => new THREE.Vector3(...v));
@@ -222,6 +229,45 @@ export class Body3DView {
     this.camera.position.set(...a.camera);
     this.controls.target.set(...a.position);
     this.dirty = true;
+  }
+
+  /** Puts the case on the body through its region's skin chart: every point of the case
+   *  (pad frame, mm) goes to the recording frame (`padToRecording`, 4x4 rows) and from
+   *  there onto the body (m). The camera looks at the pad's centre from outside the skin. */
+  setChart(chart: SkinChart, padToRecording: number[][], padCentreMm: V3): void {
+    this.chart = chart;
+    this.padToR.set(...(padToRecording.flat() as Parameters<THREE.Matrix4["set"]>));
+    this.caseGroup.matrixAutoUpdate = false;
+    this.caseGroup.matrix.identity();
+    this.caseGroup.matrixWorldNeedsUpdate = true;
+    const c = this.place(padCentreMm);
+    const r = new THREE.Vector3(...padCentreMm).applyMatrix4(this.padToR);
+    const out = new THREE.Vector3(...chart.outward([r.x, r.y, r.z]));
+    // obliquely from outside the skin, from proximal and the -x side (radial / lateral), so
+    // that the image plane going into the body is seen, not edge-on
+    const proximal = new THREE.Vector3(...chart.toBody([r.x, r.y - 10, 0])).sub(c).normalize();
+    const minusX = new THREE.Vector3(...chart.toBody([r.x - 10, r.y, 0])).sub(c).normalize();
+    const eye = c
+      .clone()
+      .addScaledVector(out, 0.75 * FOLLOW_DISTANCE_M)
+      .addScaledVector(proximal, 0.55 * FOLLOW_DISTANCE_M)
+      .addScaledVector(minusX, 0.35 * FOLLOW_DISTANCE_M);
+    this.camera.position.copy(eye);
+    this.controls.target.copy(c);
+    this.dirty = true;
+  }
+
+  /** A case point (pad frame, mm) in the case group's frame: on the body (m) through the
+   *  chart, or unchanged (mm; the group's matrix places it) without one. */
+  private place(p: number[]): THREE.Vector3 {
+    if (!this.chart) return new THREE.Vector3(p[0], p[1], p[2]);
+    const r = new THREE.Vector3(p[0], p[1], p[2]).applyMatrix4(this.padToR);
+    return new THREE.Vector3(...this.chart.toBody([r.x, r.y, r.z]));
+  }
+
+  /** the probe model's scale in the case group's frame (its geometry is in mm) */
+  private get unit(): number {
+    return this.chart ? 0.001 : 1;
   }
 
   lookFrom(eye: [number, number, number], at: [number, number, number]): void {
@@ -250,6 +296,7 @@ export class Body3DView {
       // without a GPU, the big translucent muscle surfaces cost the most: leave them out
       if (this.software && (am.kind === "muscle" || am.kind === "ligament")) continue;
       const geom = decodeMesh(am.data);
+      if (this.chart) this.bakeOntoBody(geom);
       const style = KIND_STYLE[am.kind] ?? { opacity: 0.6 };
       const mat = new THREE.MeshStandardMaterial({
         color: new THREE.Color(am.colour),
@@ -267,19 +314,45 @@ export class Body3DView {
     this.dirty = true;
   }
 
+  /** Maps a mesh's vertices (pad frame, mm) onto the body through the chart; the winding
+   *  is flipped where the chart turns the pad frame's handedness over, so the front faces
+   *  stay in front. */
+  private bakeOntoBody(geom: THREE.BufferGeometry): void {
+    const pos = geom.getAttribute("position") as THREE.BufferAttribute;
+    const pts: THREE.Vector3[] = [];
+    for (let i = 0; i < pos.count; i++) pts.push(this.place([pos.getX(i), pos.getY(i), pos.getZ(i)]));
+    const arr = new Float32Array(pos.count * 3);
+    pts.forEach((p, i) => arr.set([p.x, p.y, p.z], i * 3));
+    geom.setAttribute("position", new THREE.BufferAttribute(arr, 3));
+    if (pos.count > 0 && this.flipsHandedness([pos.getX(0), pos.getY(0), pos.getZ(0)])) {
+      const idx = geom.getIndex();
+      if (idx) {
+        const a = idx.array as Uint32Array;
+        const flipped = new Uint32Array(a.length);
+        for (let t = 0; t < a.length; t += 3) flipped.set([a[t], a[t + 2], a[t + 1]], t);
+        geom.setIndex(new THREE.BufferAttribute(flipped, 1));
+      }
+    }
+    geom.computeVertexNormals();
+    geom.computeBoundingSphere();
+  }
+
+  private flipsHandedness(p: number[]): boolean {
+    const c = this.place(p);
+    const d = [0, 1, 2].map((a) => {
+      const q = [...p];
+      q[a] += 1;
+      return this.place(q).sub(c);
+    });
+    return d[0].dot(d[1].clone().cross(d[2])) < 0;
+  }
+
   /** The live image plane: 4 corners in the case frame (mm), the skin edge first
    *  (top-left, top-right, bottom-right, bottom-left as the image shows them). */
   setPlane(corners: number[][], imageChanged: boolean): void {
     if (corners.length !== 4) return;
-    const pos = this.plane.geometry.getAttribute("position") as THREE.BufferAttribute;
-    const out = this.planeOutline.geometry.getAttribute("position") as THREE.BufferAttribute;
-    corners.forEach((c, i) => {
-      pos.setXYZ(i, c[0], c[1], c[2]);
-      out.setXYZ(i, c[0], c[1], c[2]);
-    });
-    pos.needsUpdate = true;
-    out.needsUpdate = true;
-    this.plane.geometry.computeBoundingSphere();
+    this.fillGrid(this.plane.geometry, corners);
+    this.fillOutline(this.planeOutline.geometry, corners);
     if (imageChanged) {
       const img = this.texture.image as HTMLCanvasElement;
       if (img.width !== this.texSize[0] || img.height !== this.texSize[1]) {
@@ -295,20 +368,66 @@ export class Body3DView {
       this.texture.needsUpdate = true;
     }
     // The probe stands on the skin edge, its footprint along the top of the image, its
-    // handle pointing away from the depth direction.
-    const tl = new THREE.Vector3(...(corners[0] as [number, number, number]));
-    const tr = new THREE.Vector3(...(corners[1] as [number, number, number]));
-    const bl = new THREE.Vector3(...(corners[3] as [number, number, number]));
-    const x = tr.clone().sub(tl).normalize();
-    const depth = bl.clone().sub(tl).normalize();
-    const y = depth.clone().cross(x).normalize();
-    const z = depth; // the probe's local -z is its handle: handle = -depth
-    const m = new THREE.Matrix4().makeBasis(x, y, z);
-    m.setPosition(tl.clone().add(tr).multiplyScalar(0.5));
+    // handle pointing away from the depth direction; through a chart, on the skin under the
+    // contact point and turned with the skin there (the chart's local directions).
+    const [tl, tr, , bl] = corners.map((c) => new THREE.Vector3(c[0], c[1], c[2]));
+    const contact = tl.clone().add(tr).multiplyScalar(0.5);
+    const across = tr.clone().sub(tl).normalize();
+    const down = bl.clone().sub(tl).normalize();
+    const at = (v: THREE.Vector3) => this.place([v.x, v.y, v.z]);
+    const c = at(contact);
+    const x = at(contact.clone().add(across)).sub(c).normalize();
+    const depth = at(contact.clone().add(down)).sub(c);
+    const z = depth.addScaledVector(x, -depth.dot(x)).normalize(); // the probe's local -z is its handle
+    const y = z.clone().cross(x).normalize();
+    const m = new THREE.Matrix4().makeBasis(x, y, z).multiply(new THREE.Matrix4().makeScale(this.unit, this.unit, this.unit));
+    m.setPosition(c);
     this.probe.matrixAutoUpdate = false;
     this.probe.matrix.copy(m);
     this.probe.matrixWorldNeedsUpdate = true;
+    this.follow(c);
     this.dirty = true;
+  }
+
+  /** The camera keeps its offset to the probe: it follows the contact point (case group
+   *  frame) while the trainee's orbit is kept. */
+  private follow(c: THREE.Vector3): void {
+    this.caseGroup.updateMatrixWorld();
+    const w = c.clone().applyMatrix4(this.caseGroup.matrixWorld);
+    const delta = w.clone().sub(this.controls.target);
+    if (delta.lengthSq() === 0) return;
+    this.camera.position.add(delta);
+    this.controls.target.copy(w);
+  }
+
+  /** A plane grid geometry's vertices from 4 corners (pad frame), through the placement. */
+  private fillGrid(g: THREE.BufferGeometry, q: number[][]): void {
+    const pos = g.getAttribute("position") as THREE.BufferAttribute;
+    const n = PLANE_DIVISIONS;
+    for (let j = 0; j <= n; j++)
+      for (let i = 0; i <= n; i++) {
+        const p = this.place(bilinear(q, i / n, j / n));
+        pos.setXYZ(j * (n + 1) + i, p.x, p.y, p.z);
+      }
+    pos.needsUpdate = true;
+    g.computeBoundingSphere();
+  }
+
+  /** A quad's outline (4 corners, pad frame) as 4·n points through the placement. */
+  private fillOutline(g: THREE.BufferGeometry, q: number[][]): void {
+    const pos = g.getAttribute("position") as THREE.BufferAttribute;
+    const n = PLANE_DIVISIONS;
+    const edge: [number, number][] = [];
+    for (let i = 0; i < n; i++) edge.push([i / n, 0]);
+    for (let j = 0; j < n; j++) edge.push([1, j / n]);
+    for (let i = n; i > 0; i--) edge.push([i / n, 1]);
+    for (let j = n; j > 0; j--) edge.push([0, j / n]);
+    edge.forEach(([a, b], k) => {
+      const p = this.place(bilinear(q, a, b));
+      pos.setXYZ(k, p.x, p.y, p.z);
+    });
+    pos.needsUpdate = true;
+    g.computeBoundingSphere();
   }
 
   setTarget(corners: number[][] | null, state: string, live: number[][] | null, showPath: boolean): void {
@@ -318,20 +437,18 @@ export class Body3DView {
       this.dirty = true;
       return;
     }
-    const pos = this.target.geometry.getAttribute("position") as THREE.BufferAttribute;
-    corners.forEach((c, i) => pos.setXYZ(i, c[0], c[1], c[2]));
-    pos.needsUpdate = true;
+    this.fillOutline(this.target.geometry, corners);
     this.target.computeLineDistances();
     const colour = parseInt((STATE_COLOURS[state as TargetState["state"]] ?? "#ffffff").slice(1), 16);
     (this.target.material as THREE.LineDashedMaterial).color.setHex(colour);
     this.target.visible = true;
     if (live && showPath) {
       const mid = (q: number[][]) => [(q[0][0] + q[1][0]) / 2, (q[0][1] + q[1][1]) / 2, (q[0][2] + q[1][2]) / 2];
-      const a = mid(live);
-      const b = mid(corners);
+      const a = this.place(mid(live));
+      const b = this.place(mid(corners));
       const lp = this.pathLine.geometry.getAttribute("position") as THREE.BufferAttribute;
-      lp.setXYZ(0, a[0], a[1], a[2]);
-      lp.setXYZ(1, b[0], b[1], b[2]);
+      lp.setXYZ(0, a.x, a.y, a.z);
+      lp.setXYZ(1, b.x, b.y, b.z);
       lp.needsUpdate = true;
       (this.pathLine.material as THREE.LineBasicMaterial).color.setHex(colour);
       this.pathLine.visible = true;
@@ -345,6 +462,29 @@ export class Body3DView {
     if (this.skin) this.skin.visible = v;
     this.dirty = true;
   }
+}
+
+/** The point at (a, b) of a quad given by 4 corners (top-left, top-right, bottom-right,
+ *  bottom-left): a along the top edge, b down. */
+function bilinear(q: number[][], a: number, b: number): number[] {
+  return [0, 1, 2].map((k) => (1 - a) * (1 - b) * q[0][k] + a * (1 - b) * q[1][k] + a * b * q[2][k] + (1 - a) * b * q[3][k]);
+}
+
+/** An (n+1) x (n+1) vertex grid of two triangles per cell, uv = (a, 1 - b) as the image. */
+function gridGeometry(n: number): THREE.BufferGeometry {
+  const g = new THREE.BufferGeometry();
+  g.setAttribute("position", new THREE.Float32BufferAttribute(new Float32Array((n + 1) * (n + 1) * 3), 3));
+  const uv: number[] = [];
+  for (let j = 0; j <= n; j++) for (let i = 0; i <= n; i++) uv.push(i / n, 1 - j / n);
+  g.setAttribute("uv", new THREE.Float32BufferAttribute(uv, 2));
+  const idx: number[] = [];
+  for (let j = 0; j < n; j++)
+    for (let i = 0; i < n; i++) {
+      const a = j * (n + 1) + i;
+      idx.push(a, a + 1, a + n + 2, a, a + n + 2, a + n + 1);
+    }
+  g.setIndex(idx);
+  return g;
 }
 
 /** The server's mesh: uint32 nverts, uint32 ntris, float32 xyz[nverts], uint32 ijk[ntris]

@@ -1,0 +1,123 @@
+"""Where each bundled region sits on the body model: a landmark of the region's phantom
+(its anatomy.py LANDMARKS) and the skin point of the body it lies under, found from the
+MakeHuman joint centres, plus the body's directions of the phantom's +y (along the limb,
+proximal -> distal) and +x (across it). docs/body-registration.md explains the choices.
+
+Directions are given for the LEFT side (the model's +x); the right side's are mirrored.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from husp.body.model import joint
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def _ortho(v, axis) -> np.ndarray:
+    """v without its component along the unit `axis`, normalised."""
+    v = np.asarray(v, dtype=float)
+    return _unit(v - axis * (v @ axis))
+
+
+@dataclass(frozen=True)
+class Placement:
+    """One region on the body.
+
+    The skin landmark is where a ray from a point of the limb's axis (between joints
+    `proximal` and `distal`, at `level` of the way from one to the other; > 1 continues past
+    the distal joint) leaves the skin in direction `out`; the phantom's landmark `phantom`
+    lies under it. `across` is the body direction of the phantom's +x there. The limb's
+    sub-mesh (what the skin chart may walk on) is the skin within `radius_m` of the axis
+    segment, extended by `extend_m` at both ends."""
+
+    phantom: str
+    proximal: str
+    distal: str
+    level: float
+    out: tuple[float, float, float]
+    across: tuple[float, float, float]
+    radius_m: float = 0.09
+    extend_m: float = 0.08
+
+    def axis(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """The axis's two ends (m) for `side`, and its unit direction proximal -> distal."""
+        a, b = joint(self.proximal, side), joint(self.distal, side)
+        return a, b
+
+    def directions(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(along, out, across) for `side`: unit model-frame vectors, out and across made
+        perpendicular to the axis."""
+        a, b = self.axis("left")
+        along = _unit(b - a)
+        out = _ortho(self.out, along)
+        across = _ortho(self.across, along)
+        if side == "right":
+            m = np.array([-1.0, 1.0, 1.0])
+            along, out, across = along * m, out * m, across * m
+        return along, out, across
+
+    def axis_point(self, side: str) -> np.ndarray:
+        a, b = self.axis(side)
+        return a + self.level * (b - a)
+
+
+def _left(name: str) -> np.ndarray:
+    return joint(name, "left")
+
+
+_FOREARM = _unit(_left("hand") - _left("elbow"))
+_ARM = _unit(_left("elbow") - _left("shoulder"))
+# The base mesh's palms face the thighs and forward (thumbs forward): the volar skin faces
+# medially and forward. Radial -> ulnar is then along forearm x volar-out.
+_VOLAR_OUT = _unit([-0.7, 0.0, 0.7])
+_ULNARWARD = np.cross(_FOREARM, _VOLAR_OUT)
+# the arm hangs abducted (A pose): its medial side faces the trunk and down
+_ARM_MEDIAL = _ortho([-1.0, 0.0, 0.0], _ARM)
+
+PLACEMENTS: dict[str, Placement] = {
+    # the distal wrist crease, ~1 cm proximal to the wrist joint centre, volar skin
+    "wrist": Placement("crease", "elbow", "hand", 0.95, tuple(_VOLAR_OUT), tuple(_ULNARWARD), 0.08),
+    # the femoral artery at the inguinal crease: in front of the femoral head, at the hip
+    # joint centre's level
+    "thigh": Placement(
+        "crease", "upper-leg", "knee", 0.03, (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), 0.14
+    ),
+    # the patella's superior pole, ~3.5 cm above the knee joint centre, in front
+    "knee": Placement(
+        "superior pole", "upper-leg", "knee", 0.917, (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0)
+    ),
+    # the bicipital groove, anterior, ~3.5 cm below the glenohumeral centre
+    "shoulder": Placement(
+        "bicipital groove", "shoulder", "elbow", 0.16, (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), 0.07
+    ),
+    # the cubital tunnel: posteromedial, at the elbow joint centre's level; x posterior ->
+    # anterior
+    "elbow-medial": Placement(
+        "cubital tunnel",
+        "shoulder",
+        "elbow",
+        1.0,
+        tuple(0.6 * _ARM_MEDIAL + [0, 0, -0.8]),
+        (0.0, 0.0, 1.0),
+        0.06,
+    ),  # fmt: skip
+    # the lateral epicondyle, at the elbow joint centre's level; x posterior -> anterior
+    "elbow-lateral": Placement(
+        "lateral epicondyle", "shoulder", "elbow", 1.0, tuple(-_ARM_MEDIAL), (0.0, 0.0, 1.0), 0.06
+    ),
+    # the Achilles tendon's calcaneal insertion, behind and ~2 cm below the ankle centre
+    "ankle-posterior": Placement(
+        "insertion", "knee", "ankle", 1.05, (0.0, 0.0, -1.0), (-1.0, 0.0, 0.0), 0.07, 0.05
+    ),
+    # the tip of the lateral malleolus, ~1 cm below the ankle centre; x posterior -> anterior
+    "ankle-lateral": Placement(
+        "malleolus tip", "knee", "ankle", 1.026, (1.0, 0.0, 0.2), (0.0, 0.0, 1.0), 0.07, 0.05
+    ),
+}

@@ -1,0 +1,106 @@
+"""The 3D view's registration (husp/body/, docs/body-registration.md): each bundled region's
+skin chart (web/public/models/body-charts.json, what the web app places the anatomy and the
+probe by) puts >= 95 % of every structure's surface inside the body model's skin, and the
+probe's contact point within 2 mm of the skin at every pad position. The body model is
+web/public/models/body.glb, read with trimesh."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("trimesh")
+
+from husp.body.check import contact_distances_mm, inside_skin, load_charts  # noqa: E402
+from husp.body.landmarks import PLACEMENTS  # noqa: E402
+from husp.body.model import load_body  # noqa: E402
+from husp.body.skin_chart import build_chart, region_extent_and_landmarks  # noqa: E402
+from husp.phantom import library  # noqa: E402
+
+REGIONS = list(library.REGIONS)
+
+
+@pytest.fixture(scope="module")
+def body():
+    return load_body()
+
+
+@pytest.fixture(scope="module")
+def charts():
+    return load_charts()
+
+
+def test_every_bundled_region_has_a_chart(charts):
+    assert set(REGIONS) <= set(PLACEMENTS)
+    assert set(REGIONS) <= set(charts)
+    for region in REGIONS:
+        extent, marks = region_extent_and_landmarks(region)
+        c = charts[region]
+        # the chart's landmark is the region's, and its grid covers the whole phantom
+        assert tuple(c.landmark_r) == tuple(marks[PLACEMENTS[region].phantom][:2])
+        ny, nx = c.depth_scale.shape
+        assert c.x0 <= 0 and c.x0 + (nx - 1) * c.step >= extent[0]
+        assert c.y0 <= 0 and c.y0 + (ny - 1) * c.step >= extent[1]
+
+
+@pytest.mark.parametrize("region", REGIONS)
+def test_every_structure_is_inside_the_skin(region, charts, body):
+    inside = inside_skin(region, charts[region], body, most=150)
+    assert inside, "no structure surfaces"
+    low = {k: round(v, 3) for k, v in inside.items() if v < 0.95}
+    assert not low, f"{region}: under 95 % inside the skin: {low}"
+
+
+@pytest.mark.parametrize("region", REGIONS)
+def test_the_probe_touches_the_skin_across_the_pad(region, charts, body):
+    extent, _ = region_extent_and_landmarks(region)
+    d = contact_distances_mm(charts[region], extent, body, step_mm=2.7)
+    assert d.max() <= 2.0, f"{region}: contact point {d.max():.2f} mm off the skin"
+
+
+@pytest.mark.parametrize("region", REGIONS)
+def test_the_chart_normal_is_the_skin_normal(region, charts):
+    """The probe stands along the chart's inward normal (it turns with the skin under it):
+    that normal must be perpendicular to the charted skin itself, at every inner node."""
+    c = charts[region]
+    tx = c.skin[1:-1, 2:] - c.skin[1:-1, :-2]
+    ty = c.skin[2:, 1:-1] - c.skin[:-2, 1:-1]
+    n = np.cross(tx, ty)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    cos = np.abs(np.sum(n * c.inward[1:-1, 1:-1], axis=-1))
+    angle = np.degrees(np.arccos(np.clip(cos, -1, 1)))
+    # (the decimated mesh is faceted: its chord normals scatter round the smoothed ones)
+    assert np.percentile(angle, 95) < 25 and np.median(angle) < 8, region
+
+
+def test_a_millimetre_of_the_phantom_is_a_millimetre_of_skin(charts):
+    for region in REGIONS:
+        c = charts[region]
+        dx = np.linalg.norm(np.diff(c.skin, axis=1), axis=-1) * 1000
+        dy = np.linalg.norm(np.diff(c.skin, axis=0), axis=-1) * 1000
+        assert np.median(dx) == pytest.approx(c.step, rel=0.05), region
+        assert np.median(dy) == pytest.approx(c.step, rel=0.05), region
+        # no node stuck (a walk that stalls piles nodes up) or torn apart
+        assert 0.6 * c.step < dx.min() and dx.max() < 1.4 * c.step, region
+        assert 0.6 * c.step < dy.min() and dy.max() < 1.4 * c.step, region
+
+
+def test_the_chart_file_is_current(charts, body):
+    """body-charts.json is what scripts/make_body_charts.py makes now (one region rebuilt)."""
+    region = "knee"
+    extent, marks = region_extent_and_landmarks(region)
+    fresh = build_chart(region, extent, marks[PLACEMENTS[region].phantom][:2], body=body)
+    old = charts[region]
+    assert fresh.skin.shape == old.skin.shape
+    assert np.abs(fresh.skin - old.skin).max() < 1e-4  # 0.1 mm
+    assert np.abs(fresh.depth_scale - old.depth_scale).max() < 2e-3
+
+
+def test_a_placement_that_misses_the_limb_is_an_error(body):
+    from dataclasses import replace
+
+    from husp.body import landmarks, skin_chart
+
+    bad = replace(PLACEMENTS["wrist"], level=5.0)  # a metre past the hand
+    skin = skin_chart._Skin(body, bad, "right")
+    with pytest.raises(ValueError, match="misses the limb"):
+        skin_chart.skin_landmark(skin, bad, "right")
+    assert landmarks.PLACEMENTS["knee"] is not bad
