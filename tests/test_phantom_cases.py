@@ -9,7 +9,7 @@ import pytest
 from husp.cases import ProbePose, load_case
 from husp.phantom import build, library
 
-COARSE = {"wrist": 0.5, "thigh": 0.5, "knee": 0.5}
+COARSE = {name: 0.5 for name in library.REGIONS}
 
 
 @pytest.fixture(scope="session")
@@ -24,7 +24,7 @@ def test_builds_at_least_four_cases_upper_and_lower_limb(built):
     assert sorted(report["built"]) == sorted(c.id for c in library.CASES)
     assert len(report["built"]) >= 4
     regions = {load_case(out / c).body_region for c in report["built"]}
-    assert regions == {"wrist", "thigh", "knee"}
+    assert regions == set(library.REGIONS)
     index = json.loads((out / build.INDEX).read_text())
     assert index["generator_hash"] == report["hash"]
 

@@ -12,7 +12,16 @@ from husp.phantom.library import REGIONS_DIR, RegionError, discover, load_region
 
 
 def test_bundled_regions_are_their_folders():
-    assert list(library.REGIONS) == ["wrist", "thigh", "knee"]  # cases.toml's order
+    assert list(library.REGIONS) == [  # cases.toml's order
+        "wrist",
+        "thigh",
+        "knee",
+        "shoulder",
+        "elbow-medial",
+        "elbow-lateral",
+        "ankle-posterior",
+        "ankle-lateral",
+    ]
     for name, r in library.REGIONS.items():
         assert r.folder == REGIONS_DIR / name
         names = {p.relative_to(r.folder).as_posix() for p in r.files()}
@@ -24,6 +33,11 @@ def test_bundled_regions_are_their_folders():
         "femoral-triangle-sax",
         "femoral-vessels-lax",
         "knee-suprapatellar",
+        "shoulder-anterior",
+        "elbow-cubital-tunnel",
+        "elbow-common-extensor",
+        "ankle-achilles",
+        "ankle-atfl",
     ]
     # positions by landmark: "crease + 1" is 1 mm distal to the wrist crease (y = 50 mm)
     t = library.CASES[0].targets[0]

@@ -95,7 +95,7 @@ PLACEMENTS: dict[str, Placement] = {
     ),
     # the bicipital groove, anterior, ~3.5 cm below the glenohumeral centre
     "shoulder": Placement(
-        "bicipital groove", "shoulder", "elbow", 0.16, (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), 0.07
+        "bicipital groove", "shoulder", "elbow", 0.16, (0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), 0.11
     ),
     # the cubital tunnel: posteromedial, at the elbow joint centre's level; x posterior ->
     # anterior

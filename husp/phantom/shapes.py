@@ -176,3 +176,31 @@ def box_of(grid: Grid, prim) -> tuple[slice, slice, slice] | None:
     if any(s.stop <= s.start for s in box):
         return None
     return box
+
+
+@dataclass
+class Band:
+    """A flat band whose fibres run ACROSS the limb (along x): an ellipsoid with semi-axes
+    (ax along the fibres, ay, az), tilted by angle_deg about y (positive lifts the +x end);
+    its texture coordinates (u, v) are its own cross-section (along y, in depth), so a
+    tendon's fibrils run along x -- the subscapularis on a transverse probe, the ATFL."""
+
+    centre: tuple[float, float, float]
+    semi: tuple[float, float, float]
+    angle_deg: float = 0.0
+
+    def bounds(self):
+        r = max(self.semi)
+        return tuple((c - r, c + r) for c in self.centre)
+
+    def local(self, grid: Grid, box):
+        xs, ys, zs = (grid.axis(n)[box[n]] for n in range(3))
+        dx = xs[:, None, None] - self.centre[0]
+        dy = ys[None, :, None] - self.centre[1]
+        dz = zs[None, None, :] - self.centre[2]
+        ang = np.radians(self.angle_deg)
+        along = dx * np.cos(ang) - dz * np.sin(ang)
+        depth = dx * np.sin(ang) + dz * np.cos(ang)
+        ax, ay, az = self.semi
+        rho = np.sqrt((along / ax) ** 2 + (dy / ay) ** 2 + (depth / az) ** 2)
+        return np.broadcast_to(dy, rho.shape), depth, rho

@@ -1,0 +1,1 @@
+"""The elbow-lateral region: anatomy.py, cases.toml, teaching/ (see husp.phantom.regions)."""

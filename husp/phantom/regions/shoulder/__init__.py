@@ -1,0 +1,1 @@
+"""The shoulder region: anatomy.py, cases.toml, teaching/ (see husp.phantom.regions)."""
