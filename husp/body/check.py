@@ -1,7 +1,7 @@
 """How well a region's chart places it on the body: the share of each structure's surface
 vertices inside the skin, and how far the probe's contact point lies from the skin across
 the pad. tests/test_body_registration.py holds them to >= 95 % and <= 2 mm;
-`python -m husp.body.check` prints them for every charted region."""
+`python -m husp.body.check [--sample N]` prints them for every charted region."""
 
 from __future__ import annotations
 
@@ -72,15 +72,20 @@ def contact_distances_mm(chart: Chart, extent_mm, body=None, step_mm: float = 1.
     return d * 1000.0
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    import argparse
+
     from husp.body.skin_chart import region_extent_and_landmarks
 
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--sample", type=int, default=None, help="vertices per structure (all)")
+    args = ap.parse_args(argv)
     body = load_body()
     for region, chart in load_charts().items():
         extent, _ = region_extent_and_landmarks(region)
         d = contact_distances_mm(chart, extent, body)
         print(f"{region}: probe contact to skin max {d.max():.2f} mm, median {np.median(d):.2f} mm")
-        for name, f in inside_skin(region, chart, body).items():
+        for name, f in inside_skin(region, chart, body, most=args.sample).items():
             print(f"  {f * 100:6.1f} %  {name}")
     return 0
 

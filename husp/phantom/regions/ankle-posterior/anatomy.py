@@ -52,13 +52,13 @@ def structures() -> list[StructureDef]:
     calcaneus = StructureDef(
         "calcaneus",
         "bone",
-        [Ellipsoid((xm, yi + 14, 18.0), (15.0, 15.0, 12.0))],
+        [Ellipsoid((xm, yi + 12, 16.0), (15.0, 13.0, 11.0))],
         description="Calcaneus: posterior surface and tuberosity",
     )
     bursa = StructureDef(
         "retrocalcaneal bursa",
         "fluid",
-        [Ellipsoid((xm, yi - 2, 10.8), (4.0, 3.0, 0.7))],
+        [Ellipsoid((xm, yi + 0.5, 10.3), (4.0, 1.5, 0.8))],
         description="Retrocalcaneal bursa (a trace of fluid is normal)",
     )
     # Achilles tendon: 4.24 +- 0.24 mm thick, CSA ~30 mm2 (reference §2): 2 x 2.12 mm by
@@ -75,6 +75,7 @@ def structures() -> list[StructureDef]:
                     (yi - 20, xm, 5.9, 4.5, 2.12),
                     (yi - 6, xm, 6.6, 6.0, 2.3),
                     (yi + 4, xm, 7.8, 8.0, 2.6),
+                    (yi + 8, xm, 8.6, 8.0, 2.6),  # into the calcaneus: the insertion
                 ],
                 cap_mm=4,
             )

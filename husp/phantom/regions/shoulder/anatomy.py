@@ -89,7 +89,12 @@ def structures() -> list[StructureDef]:
     bursa = StructureDef(
         "subdeltoid bursa",
         "fluid",
-        [Tube([(2, 13, 15.0, 11, 0.35), (18, 13, 15.7, 11, 0.35), (40, 16, 16.6, 10, 0.3)], 4)],
+        [
+            Tube(
+                [(2, 13, 15.0, 11, 0.35), (18, 13, 16.0, 11, 0.35), (30, 14, 17.2, 10, 0.3)],
+                4,
+            )
+        ],
         description="Subacromial-subdeltoid bursa (a collapsed film)",
     )
     # supraspinatus tendon: 5.6 mm thick (men; 4.9 women: Karthikeyan 2014), its SAX width
@@ -101,9 +106,9 @@ def structures() -> list[StructureDef]:
             Tube(
                 [
                     (2, 13, 18.2, 10, 2.8),
-                    (18, 13, 19.0, 10, 2.8),
-                    (30, 14, 19.0, 9, 2.6),
-                    (38, 15.5, 19.0, 7, 2.0),
+                    (18, 13, 19.2, 10, 2.8),
+                    (30, 14, 20.2, 9, 2.6),
+                    (38, 15.5, 20.8, 7, 2.0),
                 ],
                 cap_mm=5,
             )
