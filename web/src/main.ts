@@ -49,10 +49,12 @@ declare global {
     huspPad: PadView;
     huspMouse: PadMouse;
     huspFit: () => void;
+    huspBody3d: Body3DView | null;
   }
 }
 window.husp = state; // for the browser tests and the curious
 window.huspPad = pad;
+window.huspBody3d = body3d; // the browser tests read the probe's place on the body
 if (body3d && location.search.includes("region=")) {
   // ?region=wrist&side=left shows where a region's pad lies on the body (for case authors)
   const a = regionAnchor(query.get("region")!, query.get("side") ?? "left");
@@ -247,7 +249,8 @@ async function selectCase(id: string): Promise<void> {
     const centre: [number, number, number] = [(x0 + x1) / 2, (y0 + y1) / 2, 0];
     // a bundled region has a skin chart (docs/body-registration.md); others an anchor
     const chart = (await charts)?.regions[info.body_region.toLowerCase()];
-    if (chart && state.info?.id === id) body3d.setChart(new SkinChart(chart, info.side), info.pad.pad_to_recording, centre);
+    if (chart && state.info?.id === id)
+      body3d.setChart(new SkinChart(chart, info.side), info.pad.pad_to_recording, centre, Math.max(x1 - x0, y1 - y0));
     else body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, centre);
     void loadAnatomy(id);
   }

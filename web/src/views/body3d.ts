@@ -39,7 +39,9 @@ const KIND_STYLE: Record<string, { opacity: number }> = {
 
 const MIN_FRAME_MS = 40;
 const PLANE_DIVISIONS = 8; // the image plane bends with the skin chart: an 8 x 8 grid
-const FOLLOW_DISTANCE_M = 0.17; // the camera from the skin, so ~10 cm of body fills the view
+// the camera's distance from the skin per mm of the case's pad (fov 35°: the view is then
+// about 1.1 pads wide, so the anatomy fills it)
+const FOLLOW_DISTANCE_PER_MM = 0.0017;
 
 type V3 = [number, number, number];
 const SOFTWARE_MIN_FRAME_MS = 250;
@@ -109,9 +111,9 @@ export class Body3DView {
     // the probe: a handle and a footprint, built in the case frame (mm), x along the footprint
     this.probe = new THREE.Group();
     const body = new THREE.Mesh(
-      new THREE.BoxGeometry(40, 10, 70).translate(0, 0, -35 - 2),
+      new THREE.BoxGeometry(40, 10, 50).translate(0, 0, -25 - 2),
       // translucent, so the image plane and the anatomy under it stay in view
-      new THREE.MeshStandardMaterial({ color: 0xdfe6ee, roughness: 0.5, transparent: true, opacity: 0.45, depthWrite: false }),
+      new THREE.MeshStandardMaterial({ color: 0xdfe6ee, roughness: 0.5, transparent: true, opacity: 0.25, depthWrite: false }),
     );
     const mark = new THREE.Mesh(
       new THREE.BoxGeometry(3, 11, 10).translate(-20.5, 0, -8),
@@ -234,7 +236,7 @@ export class Body3DView {
   /** Puts the case on the body through its region's skin chart: every point of the case
    *  (pad frame, mm) goes to the recording frame (`padToRecording`, 4x4 rows) and from
    *  there onto the body (m). The camera looks at the pad's centre from outside the skin. */
-  setChart(chart: SkinChart, padToRecording: number[][], padCentreMm: V3): void {
+  setChart(chart: SkinChart, padToRecording: number[][], padCentreMm: V3, padSizeMm: number): void {
     this.chart = chart;
     this.padToR.set(...(padToRecording.flat() as Parameters<THREE.Matrix4["set"]>));
     this.caseGroup.matrixAutoUpdate = false;
@@ -247,11 +249,12 @@ export class Body3DView {
     // that the image plane going into the body is seen, not edge-on
     const proximal = new THREE.Vector3(...chart.toBody([r.x, r.y - 10, 0])).sub(c).normalize();
     const minusX = new THREE.Vector3(...chart.toBody([r.x - 10, r.y, 0])).sub(c).normalize();
+    const distance = FOLLOW_DISTANCE_PER_MM * padSizeMm;
     const eye = c
       .clone()
-      .addScaledVector(out, 0.75 * FOLLOW_DISTANCE_M)
-      .addScaledVector(proximal, 0.55 * FOLLOW_DISTANCE_M)
-      .addScaledVector(minusX, 0.35 * FOLLOW_DISTANCE_M);
+      .addScaledVector(out, 0.75 * distance)
+      .addScaledVector(proximal, 0.55 * distance)
+      .addScaledVector(minusX, 0.35 * distance);
     this.camera.position.copy(eye);
     this.controls.target.copy(c);
     this.dirty = true;
@@ -456,6 +459,15 @@ export class Body3DView {
       this.pathLine.visible = false;
     }
     this.dirty = true;
+  }
+
+  /** Where the probe's contact point is (world frame, m) and where the camera looks: for
+   *  the browser tests, which check it against the Python chart. */
+  probeContact(): { contact: [number, number, number]; target: [number, number, number] } {
+    this.caseGroup.updateMatrixWorld();
+    const c = new THREE.Vector3().setFromMatrixPosition(this.probe.matrix).applyMatrix4(this.caseGroup.matrixWorld);
+    const t = this.controls.target;
+    return { contact: [c.x, c.y, c.z], target: [t.x, t.y, t.z] };
   }
 
   setSkinVisible(v: boolean): void {

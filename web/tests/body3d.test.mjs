@@ -1,0 +1,85 @@
+// The 3D view places the probe on the body through the region's skin chart (issue 12 part 3,
+// docs/body-registration.md): at pad positions across the pad the probe's contact point in
+// the page is where the Python chart (husp.body, checked against the body mesh by
+// tests/test_body_registration.py) puts it, and the camera follows it. Real server, real
+// Chromium, the bundled cases.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { spawnSync } from "node:child_process";
+import { join } from "node:path";
+import { launch } from "./browser.mjs";
+import { REPO, SHOTS, until, ensureCases, startServer } from "./helpers.mjs";
+
+let server;
+let browser;
+let page;
+const logs = [];
+
+before(async () => {
+  server = await startServer({ probe: "none", cases: ensureCases(), logs });
+  browser = await launch({ width: 1280, height: 800 });
+  page = browser.page;
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}`));
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+});
+
+/** The Python chart's body point (m) for pad positions of a case (pad frame, mm). */
+function pythonContacts(caseId, pads) {
+  const code = `
+import json, sys
+import numpy as np
+from husp.body.check import load_charts
+from husp.cases import load_case
+case = load_case(sys.argv[1])
+chart = load_charts()[case.body_region]
+t = np.array(case.pad.pad_to_recording)
+pads = json.loads(sys.argv[2])
+r = [(t @ [x, y, 0.0, 1.0])[:3] for x, y in pads]
+print(json.dumps(chart.to_body(np.array(r)).tolist()))
+`;
+  const py = join(REPO, ".venv", "bin", "python");
+  const r = spawnSync(py, ["-c", code, join(ensureCases(), caseId), JSON.stringify(pads)], { encoding: "utf8" });
+  assert.equal(r.status, 0, r.stderr);
+  return JSON.parse(r.stdout);
+}
+
+for (const id of ["knee-suprapatellar", "shoulder-anterior"]) {
+  test(`${id}: the probe stands where the skin chart says, the camera follows it`, async () => {
+    await page.goto(`${server.base}/#case=${id}`);
+    await page.reload();
+    await page.waitForFunction((id) => window.husp.info?.id === id && window.husp.framesDrawn >= 1, id, {
+      timeout: 30000,
+    });
+    const pad = await page.evaluate(() => window.husp.info.pad);
+    const [x0, x1] = pad.x_range_mm;
+    const [y0, y1] = pad.y_range_mm;
+    const pads = [
+      [(x0 + x1) / 2, (y0 + y1) / 2],
+      [x0 + 1, y0 + 1],
+      [x1 - 1, y1 - 1],
+    ];
+    const want = pythonContacts(id, pads);
+    let last = null;
+    for (let i = 0; i < pads.length; i++) {
+      const [x, y] = pads[i];
+      await page.evaluate(([x, y]) => window.huspMouse.set(x, y), [x, y]);
+      const got = await until(`the probe at pad (${x}, ${y})`, async () => {
+        const p = await page.evaluate(() => ({ pose: window.husp.pose, at: window.huspBody3d.probeContact() }));
+        return p.pose && Math.abs(p.pose.x_mm - x) < 0.01 && Math.abs(p.pose.y_mm - y) < 0.01 ? p.at : null;
+      });
+      const off = Math.hypot(...got.contact.map((c, k) => c - want[i][k])) * 1000;
+      assert.ok(off < 0.5, `${id} pad (${x}, ${y}): the page's probe is ${off.toFixed(2)} mm from the chart's`);
+      // the camera looks at the probe's contact point wherever it is
+      const look = Math.hypot(...got.target.map((c, k) => c - got.contact[k])) * 1000;
+      assert.ok(look < 0.5, `${id}: the camera looks ${look.toFixed(1)} mm away from the probe`);
+      if (last) assert.ok(Math.hypot(...got.contact.map((c, k) => c - last[k])) > 0.01, "the probe moved");
+      last = got.contact;
+    }
+    await page.locator('[data-testid="body3d"]').screenshot({ path: join(SHOTS, `body3d-${id}.png`) });
+  });
+}
