@@ -7,13 +7,11 @@ web/public/models/body.glb, read with trimesh."""
 import numpy as np
 import pytest
 
-pytest.importorskip("trimesh")
-
-from husp.body.check import contact_distances_mm, inside_skin, load_charts  # noqa: E402
-from husp.body.landmarks import PLACEMENTS  # noqa: E402
-from husp.body.model import load_body  # noqa: E402
-from husp.body.skin_chart import build_chart, region_extent_and_landmarks  # noqa: E402
-from husp.phantom import library  # noqa: E402
+from husp.body.check import contact_distances_mm, inside_skin, load_charts
+from husp.body.landmarks import PLACEMENTS
+from husp.body.model import load_body
+from husp.body.skin_chart import build_chart, region_extent_and_landmarks
+from husp.phantom import library
 
 REGIONS = list(library.REGIONS)
 
