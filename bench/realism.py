@@ -1,0 +1,182 @@
+"""Phantom vs real scan, per tissue: `husp bench realism --real SEQUENCE --case CASE_DIR`.
+
+Prints, for muscle, fascia, the bone surface and its shadow, the grey-level figures of the
+real recording's frames and of the phantom's target images (the image engine's reslice at
+each target pose): mean, median, mean/SD, speckle autocorrelation FWHM axial and lateral
+(mm), the bone line's thickness and the shadow's contrast, each with the phantom's
+difference from the real scan (the band docs/phantom.md §8 aims at is ±20 %), and the
+Earth mover's distance between the two grey-level histograms (grey levels). Saves
+`side_by_side.png` (a real frame | the phantom's image, at their own mm scales) and
+`histograms.png` in --out. The statistics are husp/phantom/realism.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from husp.cases import load_case
+from husp.cases.engine import ImageEngine
+from husp.cases.errors import CaseError
+from husp.cases.importers.plus_config import read_plus_config
+from husp.cases.importers.sequence_file import read_sequence_file
+from husp.paths import shared_dir
+from husp.phantom import realism
+
+DEFAULT_REAL = Path("data/plus/TestImages/BoneUltrasound_L14.igs.mha")
+
+
+def real_images(seq_path: Path, config: Path | None, frames, rows, cols, mm_per_px):
+    seq = read_sequence_file(seq_path)
+    if seq.pixels is None:
+        raise CaseError(seq_path.name, None, "has no image frames")
+    if mm_per_px is None:
+        if config is None:
+            stem = seq_path.name.split(".")[0]
+            config = seq_path.parent.parent / "ConfigFiles" / f"{stem}_config.xml"
+        if not config.is_file():
+            raise CaseError(str(config), None, "no such config (give --config or --mm-per-px)")
+        cfg = read_plus_config(config)
+        m = next((v for (a, _b), v in cfg.transforms.items() if a == "Image"), None)
+        if m is None:
+            raise CaseError(config.name, "Transform", "no Image -> Probe calibration")
+        mm_per_px = float(np.linalg.norm(np.asarray(m)[:3, 0]))
+    n, h, w = seq.pixels.shape[:3]
+    bad = [f for f in frames if not 0 <= f < n]
+    if bad or not frames:
+        raise CaseError(seq_path.name, "frames", f"{bad or 'none'} not in 0..{n - 1}")
+    if not (0 <= rows[0] < rows[1] <= h and 0 <= cols[0] < cols[1] <= w):
+        raise CaseError(
+            seq_path.name, "muscle", f"rows {rows} / columns {cols} not inside {h} x {w} frames"
+        )
+    imgs = [
+        realism.real_masks(np.asarray(seq.pixels[f], np.uint8), mm_per_px, rows, cols)
+        for f in frames
+    ]
+    return imgs, mm_per_px
+
+
+def phantom_images(case_dir: Path):
+    case = load_case(case_dir)
+    if case.volume is None or case.labels is None:
+        raise CaseError(case_dir.name, None, "needs a volume and labels (a phantom case)")
+    if not case.targets:
+        raise CaseError(case_dir.name, "targets", "has none: nothing to render")
+    eng = ImageEngine(case, source="reslice")
+    kinds = {i + 1: s.kind for i, s in enumerate(case.structures)}
+    out = []
+    for t in case.targets:
+        img = eng.render(t.pose)
+        h, w = img.pixels.shape
+        lab = eng.label_image(img.image_to_recording, w, h)
+        out.append((t.id, realism.phantom_masks(img.pixels, lab, kinds, img.mm_per_px)))
+    return case, out
+
+
+def print_table(real, phantom, label: str) -> None:
+    print(f"{'tissue':13s} {'figure':18s} {'real':>8s} {label:>10s} {'diff':>7s}")
+    for name in realism.TISSUES:
+        r, p = real.get(name), phantom.get(name)
+        if r is None or p is None:
+            print(f"{name:13s} (not found in {'the real scan' if r is None else label})")
+            continue
+        pf = p.figures()
+        for key, rv in r.figures().items():
+            pv = pf.get(key, float("nan"))
+            d = realism.relative_difference(pv, rv)
+            mark = "" if not np.isfinite(d) else (" ok" if abs(d) <= 0.2 else "")
+            print(f"{name:13s} {key:18s} {rv:8.2f} {pv:10.2f} {d * 100:+6.0f}%{mark}")
+        emd = realism.emd_grey(r.histogram, p.histogram)
+        print(f"{name:13s} {'histogram EMD':18s} {'':8s} {emd:10.1f}  grey levels")
+
+
+def save_pictures(out: Path, real_img, phantom_img, real, phantom, title) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    fig, axs = plt.subplots(1, 2, figsize=(13, 6.5))
+    for ax, im, name in ((axs[0], real_img, "real"), (axs[1], phantom_img, title)):
+        h, w = im.pixels.shape
+        ext = (0, w * im.mm_per_px, h * im.mm_per_px, 0)
+        ax.imshow(im.pixels, cmap="gray", vmin=0, vmax=255, extent=ext, interpolation="none")
+        if im.bone_line is not None:
+            c = np.nonzero(np.isfinite(im.bone_line))[0]
+            ax.plot(c * im.mm_per_px, im.bone_line[c] * im.mm_per_px, "r.", ms=0.6)
+        ax.set_title(name)
+        ax.set_xlabel("mm")
+    axs[0].set_ylabel("depth, mm")
+    fig.tight_layout()
+    fig.savefig(out / "side_by_side.png", dpi=110)
+    plt.close(fig)
+    fig, axs = plt.subplots(1, len(realism.TISSUES), figsize=(16, 3.4))
+    for ax, name in zip(axs, realism.TISSUES, strict=True):
+        for st, lab in ((real.get(name), "real"), (phantom.get(name), "phantom")):
+            if st is not None:
+                ax.plot(np.arange(256), st.histogram, label=lab)
+        ax.set_title(name)
+        ax.set_xlabel("grey")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "histograms.png", dpi=90)
+    plt.close(fig)
+
+
+def _pair(text: str) -> tuple[int, int]:
+    a, b = (int(x) for x in text.split(","))
+    return a, b
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="husp bench realism", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap.add_argument("--real", type=Path, default=None,
+                    help=f"a PLUS sequence (default ../shared/{DEFAULT_REAL})")  # fmt: skip
+    ap.add_argument("--config", type=Path, default=None,
+                    help="its PLUS config (default ../ConfigFiles/<name>_config.xml)")  # fmt: skip
+    ap.add_argument("--mm-per-px", type=float, default=None, help="instead of a config")
+    ap.add_argument("--frames", default="5,10,15", help="the real frames, comma-separated")
+    ap.add_argument("--muscle-rows", type=_pair, default=(110, 230), help="first,stop")
+    ap.add_argument("--muscle-cols", type=_pair, default=(250, 550), help="first,stop")
+    ap.add_argument("--case", type=Path, action="append", default=[], required=True,
+                    help="a phantom case folder (repeatable)")  # fmt: skip
+    ap.add_argument("--out", type=Path, default=Path("out/realism"), help="PNG folder")
+    args = ap.parse_args(argv)
+    seq = args.real or shared_dir() / DEFAULT_REAL
+    try:
+        frames = [int(x) for x in args.frames.split(",")]
+        reals, mm = real_images(
+            seq, args.config, frames, args.muscle_rows, args.muscle_cols, args.mm_per_px
+        )
+    except (CaseError, ValueError, OSError) as e:
+        print(f"husp bench realism: {e}", file=sys.stderr)
+        return 2
+    real = realism.tissue_stats(reals)
+    print(f"real: {seq.name}, frames {frames}, {mm:.4f} mm/px")
+    for case_dir in args.case:
+        try:
+            case, ims = phantom_images(case_dir)
+        except (CaseError, OSError) as e:
+            print(f"husp bench realism: {case_dir}: {e}", file=sys.stderr)
+            return 2
+        phantom = realism.tissue_stats([im for _, im in ims])
+        print(f"\nphantom: {case.id}, {len(ims)} target images (reslice), "
+              f"{ims[0][1].mm_per_px:.4f} mm/px")  # fmt: skip
+        print_table(real, phantom, "phantom")
+        # the target image with the most muscle stands beside the real frame
+        best = max(ims, key=lambda t: int(t[1].masks["muscle"].sum()))
+        where = args.out / case.id
+        save_pictures(
+            where, reals[len(reals) // 2], best[1], real, phantom, f"{case.id}: {best[0]}"
+        )
+        print(f"pictures: {where}/side_by_side.png, histograms.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,453 @@
+"""Image statistics per tissue, to compare the phantom's B-mode with a real scan
+(`husp bench realism`, docs/phantom.md §8).
+
+For each tissue (muscle, fascia, bone surface, the bone's shadow) over a set of images:
+grey-level histogram (256 bins), mean, median, mean/SD, the speckle autocorrelation's full
+width at half maximum along the beam (axial) and across it (lateral) in mm, and for bone the
+bright line's thickness (FWHM of its depth profile, mm) and the shadow's contrast. The
+histogram distance is the Earth mover's distance (1-D Wasserstein, in grey levels) between
+the two normalised histograms: how far, on average, a grey value has to move to turn one
+distribution into the other.
+
+Where the tissues are: in a real scan by rectangles (rows/columns) and by the bone line found
+automatically (`find_bone_line`); in the phantom from its label image (`phantom_masks`).
+Images are (rows = depth, columns = lateral) grey uint8, row 0 at the skin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import fft as sfft
+from scipy import ndimage, stats
+
+TISSUES = ("muscle", "fascia", "bone surface", "shadow")
+SHADOW_MM = (2.0, 6.0)  # the shadow band below the bone line
+ABOVE_MM = (1.5, 4.0)  # the soft tissue band above it, for the shadow's contrast
+DETREND_MM = 3.0  # half the side of the local mean taken out before the autocorrelation
+
+
+@dataclass
+class TissueStats:
+    """One tissue's figures over all the images it was found in."""
+
+    name: str
+    pixels: int
+    mean: float
+    median: float
+    mean_over_sd: float
+    acf_axial_mm: float
+    acf_lateral_mm: float
+    histogram: np.ndarray  # (256,) normalised, sums to 1
+    extra: dict[str, float] = field(default_factory=dict)  # bone: thickness, contrast
+
+    def figures(self) -> dict[str, float]:
+        out = {
+            "mean": self.mean,
+            "median": self.median,
+            "mean/SD": self.mean_over_sd,
+            "ACF axial mm": self.acf_axial_mm,
+            "ACF lateral mm": self.acf_lateral_mm,
+        }
+        out.update(self.extra)
+        return out
+
+
+@dataclass
+class Labelled:
+    """One image and where each tissue lies in it (boolean masks of the image's shape)."""
+
+    pixels: np.ndarray  # (H, W) uint8
+    masks: dict[str, np.ndarray]
+    mm_per_px: float
+    bone_line: np.ndarray | None = None  # (W,) row of the bone line per column, NaN where none
+
+
+# ------------------------------------------------------------------ autocorrelation
+def masked_autocorrelation(
+    img: np.ndarray, mask: np.ndarray, max_lag: int, detrend_px: float | None = None
+) -> np.ndarray:
+    """Normalised autocovariance of `img` over the pixels of `mask`, lags up to `max_lag`
+    each way: C(d) = sum m(x) m(x+d) f(x) f(x+d) / sum m(x) m(x+d), divided by C(0), with
+    f = img minus its local mean over the mask (a square of 2 `detrend_px` + 1 pixels, so
+    a brightness trend with depth does not read as a long correlation; None = the mask's
+    mean). Pairs with one end outside the mask do not count, so an irregular region (a
+    muscle's outline) gives its own speckle's correlation, not its outline's."""
+    m = mask.astype(np.float64)
+    if m.sum() < 4:
+        return np.full((2 * max_lag + 1, 2 * max_lag + 1), np.nan)
+    v = img.astype(np.float64)
+    if detrend_px:
+        size = 2 * int(round(detrend_px)) + 1
+        with np.errstate(invalid="ignore", divide="ignore"):
+            local = ndimage.uniform_filter(v * m, size) / ndimage.uniform_filter(m, size)
+        f = np.where(mask, v - np.nan_to_num(local), 0.0)
+    else:
+        f = (v - v[mask].mean()) * m
+    # zero padding by max_lag is enough: lags beyond it may wrap, they are not read
+    fshape = [sfft.next_fast_len(n + max_lag + 1, real=True) for n in img.shape]
+    ff = sfft.rfft2(f, fshape)
+    fm = sfft.rfft2(m, fshape)
+    num = sfft.irfft2(ff * np.conj(ff), fshape)
+    den = sfft.irfft2(fm * np.conj(fm), fshape)
+    lags = np.r_[-max_lag : max_lag + 1]
+    num = num[np.ix_(lags % fshape[0], lags % fshape[1])]
+    den = den[np.ix_(lags % fshape[0], lags % fshape[1])]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(den > 0.5, num / np.maximum(den, 1e-9), np.nan)
+    return c / c[max_lag, max_lag]
+
+
+def fwhm_of_profile(profile: np.ndarray, spacing_mm: float) -> float:
+    """Full width at half maximum of a symmetric profile whose peak (1) is at its centre:
+    twice the lag where it first falls below 0.5, linearly interpolated, in mm; NaN when it
+    never does within the profile."""
+    c = len(profile) // 2
+    half = profile[c:]
+    below = np.nonzero(~(half >= 0.5))[0]
+    if len(below) == 0 or below[0] == 0:
+        return float("nan")
+    k = below[0]
+    a, b = half[k - 1], half[k]
+    frac = (a - 0.5) / (a - b) if np.isfinite(b) and a != b else 0.0
+    return float(2.0 * (k - 1 + frac) * spacing_mm)
+
+
+def acf_widths(
+    images: list[np.ndarray], masks: list[np.ndarray], mm_per_px: list[float], max_lag_mm=6.0
+) -> tuple[float, float]:
+    """Axial and lateral autocorrelation FWHM (mm), the pair-weighted mean over the images."""
+    ax, lat, wts = [], [], []
+    for img, m, s in zip(images, masks, mm_per_px, strict=True):
+        if m.sum() < 16:
+            continue
+        lag = max(2, int(round(max_lag_mm / s)))
+        c = masked_autocorrelation(img, m, lag, DETREND_MM / s)
+        a = fwhm_of_profile(c[:, lag], s)
+        b = fwhm_of_profile(c[lag, :], s)
+        if np.isfinite(a) and np.isfinite(b):
+            ax.append(a)
+            lat.append(b)
+            wts.append(float(m.sum()))
+    if not wts:
+        return float("nan"), float("nan")
+    return float(np.average(ax, weights=wts)), float(np.average(lat, weights=wts))
+
+
+# ------------------------------------------------------------------ bone line
+def find_bone_line(
+    img: np.ndarray, mm_per_px: float, min_depth_mm: float = 3.0, columns: np.ndarray | None = None
+) -> np.ndarray:
+    """Row of the bone surface in each column (NaN where there is none): the deepest bright
+    ridge with a shadow under it. A row is a candidate where its smoothed grey is over
+    2.5x the image's median (and 60) and over 2.5x the mean of the 10 mm below it (nothing
+    bright lies under a bone surface); the deepest candidate of each column is kept, the
+    line smoothed across columns with a 2 mm running median and its longest continuous run
+    kept, so a lone bright fascia streak does not count."""
+    h, w = img.shape
+    sm = ndimage.gaussian_filter(img.astype(np.float32), (0.1 / mm_per_px, 0.3 / mm_per_px))
+    below_px = max(2, int(round(10.0 / mm_per_px)))
+    gap = max(1, int(round(0.6 / mm_per_px)))
+    cs = np.cumsum(np.vstack([np.zeros((1, w), np.float32), sm]), axis=0)
+    rows = np.arange(h)
+    lo = np.minimum(rows + gap, h)
+    hi = np.minimum(rows + gap + below_px, h)
+    n = np.maximum(hi - lo, 1)[:, None]
+    below = (cs[hi] - cs[lo]) / n
+    seen = img[img > 0]
+    bright = max(2.5 * float(np.median(seen)) if seen.size else 0.0, 60.0)
+    cand = (sm > bright) & (sm > 2.5 * below)
+    cand[: int(min_depth_mm / mm_per_px)] = False
+    cand[h - gap - int(2.0 / mm_per_px) :] = False  # a shadow must be seen below it
+    has = cand.any(axis=0)
+    deepest = h - 1 - np.argmax(cand[::-1], axis=0)
+    if columns is not None:
+        keep = np.zeros(w, bool)
+        keep[columns] = True
+        has &= keep
+    line = np.where(has, deepest.astype(float), np.nan)
+    win = max(3, int(round(2.0 / mm_per_px)) | 1)
+    filled = _nan_running_median(line, win)
+    ok = np.abs(line - filled) <= max(2, 0.5 / mm_per_px)
+    return longest_run(np.where(ok, line, np.nan), max(2.0, 1.0 / mm_per_px), 2.0 / mm_per_px)
+
+
+def longest_run(line: np.ndarray, max_step_px: float, max_gap_px: float) -> np.ndarray:
+    """Keep the longest run of neighbouring columns whose rows step by at most
+    `max_step_px` (a bone surface is one continuous curve; a bright fascia streak
+    elsewhere is another, shorter run, and is dropped)."""
+    cols = np.nonzero(np.isfinite(line))[0]
+    if len(cols) == 0:
+        return line
+    # a gap of a few columns (a dropout in the line) does not break the run
+    breaks = (np.diff(cols) > max_gap_px) | (np.abs(np.diff(line[cols])) > max_step_px)
+    run_id = np.r_[0, np.cumsum(breaks)]
+    best = np.argmax(np.bincount(run_id))
+    out = np.full_like(line, np.nan)
+    out[cols[run_id == best]] = line[cols[run_id == best]]
+    return out
+
+
+def _nan_running_median(x: np.ndarray, win: int) -> np.ndarray:
+    half = win // 2
+    pad = np.pad(x, half, constant_values=np.nan)
+    view = np.lib.stride_tricks.sliding_window_view(pad, win)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return np.nanmedian(view, axis=1)
+
+
+def refine_to_peak(img: np.ndarray, line: np.ndarray, mm_per_px: float, search_mm=1.0):
+    """Move each column's line row to the brightest row within `search_mm` of it (of the
+    image smoothed by 0.1 mm along the beam, so one bright speckle does not pull it)."""
+    out = line.copy()
+    r = max(1, int(round(search_mm / mm_per_px)))
+    ax = ndimage.gaussian_filter1d(img.astype(np.float32), 0.1 / mm_per_px, axis=0)
+    for c in np.nonzero(np.isfinite(line))[0]:
+        r0 = int(line[c])
+        a, b = max(0, r0 - r), min(img.shape[0], r0 + r + 1)
+        out[c] = a + int(np.argmax(ax[a:b, c]))
+    # the surface seen face-on: where the echo is at least half the line's brightest (the
+    # flanks of a curved bone, oblique to the beam, echo weakly and blur into their shadow)
+    ok = np.isfinite(out)
+    if ok.any():
+        sm = ndimage.gaussian_filter1d(img.astype(np.float32), 0.3 / mm_per_px, axis=1)
+        peak = np.full(out.shape, np.nan)
+        peak[ok] = sm[out[ok].astype(int), np.nonzero(ok)[0]]
+        out[~(peak >= 0.5 * np.nanpercentile(peak, 90))] = np.nan
+    return out
+
+
+def line_thickness_mm(img: np.ndarray, line: np.ndarray, mm_per_px: float) -> float:
+    """Median over the line's columns of the FWHM of the depth profile through its peak
+    (the half maximum taken above the shadow's level, so a grey shadow does not widen it)."""
+    widths = []
+    # along the beam only: a lateral smoothing would spread a sloping line over more rows
+    sm = ndimage.gaussian_filter1d(img.astype(np.float32), 0.03 / mm_per_px, axis=0)
+    r = int(round(3.0 / mm_per_px))
+    for c in np.nonzero(np.isfinite(line))[0]:
+        p0 = int(line[c])
+        a, b = max(0, p0 - r), min(img.shape[0], p0 + r + 1)
+        prof = sm[a:b, c]
+        k = p0 - a
+        base = float(np.median(sm[p0 + int(2 / mm_per_px) : p0 + int(6 / mm_per_px), c]))
+        if not np.isfinite(base):
+            continue
+        half = base + 0.5 * (prof[k] - base)
+        up = k
+        while up > 0 and prof[up] > half:
+            up -= 1
+        dn = k
+        while dn < len(prof) - 1 and prof[dn] > half:
+            dn += 1
+        if up == 0 or dn == len(prof) - 1:
+            continue
+        # linear interpolation at both half-maximum crossings
+        left = up + (half - prof[up]) / (prof[up + 1] - prof[up])
+        right = dn - (half - prof[dn]) / (prof[dn - 1] - prof[dn])
+        widths.append((right - left) * mm_per_px)
+    return float(np.median(widths)) if widths else float("nan")
+
+
+def bone_masks(shape, line: np.ndarray, mm_per_px: float, thickness_mm: float) -> dict:
+    """The bone surface (the line ± half its thickness), its shadow (SHADOW_MM below) and the
+    soft tissue just above it (ABOVE_MM), as masks of `shape`."""
+    h, w = shape
+    rows = np.arange(h)[:, None]
+    ln = line[None, :]
+    ok = np.isfinite(ln)
+    d_mm = np.where(ok, (rows - np.nan_to_num(ln)) * mm_per_px, np.nan)
+    half = max(thickness_mm if np.isfinite(thickness_mm) else 0.5, 2 * mm_per_px) / 2
+    with np.errstate(invalid="ignore"):
+        return {
+            "bone surface": ok & (np.abs(d_mm) <= half),
+            "shadow": ok & (d_mm >= SHADOW_MM[0]) & (d_mm <= SHADOW_MM[1]),
+            "above bone": ok & (d_mm <= -ABOVE_MM[0]) & (d_mm >= -ABOVE_MM[1]),
+        }
+
+
+# ------------------------------------------------------------------ the two kinds of image
+def real_masks(
+    img: np.ndarray,
+    mm_per_px: float,
+    muscle_rows=(110, 230),
+    muscle_cols=(250, 550),
+) -> Labelled:
+    """A real scan's tissues: muscle in the rectangle of rows/columns given (the issue's
+    figures for BoneUltrasound_L14), the bone line found automatically, fascia = the bright
+    streaks (over the muscle's mean + 2 SD after a 0.1 mm smoothing) between 2 mm under the
+    top of the image and 1.5 mm above the bone line."""
+    h, w = img.shape
+    muscle = np.zeros((h, w), bool)
+    muscle[muscle_rows[0] : muscle_rows[1], muscle_cols[0] : muscle_cols[1]] = True
+    cols = np.nonzero((img > 0).mean(axis=0) > 0.5)[0]  # the scanned sector, not the frame
+    line = refine_to_peak(img, find_bone_line(img, mm_per_px, columns=cols), mm_per_px)
+    masks = _bone_and_fascia(img, line, mm_per_px, muscle, cols)
+    masks["muscle"] = muscle
+    return Labelled(img, masks, mm_per_px, line)
+
+
+def _bone_and_fascia(img, line, mm_per_px, muscle, cols):
+    h, w = img.shape
+    thick = line_thickness_mm(img, line, mm_per_px)
+    masks = bone_masks(img.shape, line, mm_per_px, thick)
+    vals = img[muscle].astype(float)
+    thr = vals.mean() + 2.0 * vals.std()
+    sm = ndimage.gaussian_filter(img.astype(np.float32), 0.1 / mm_per_px)
+    top = np.zeros((h, w), bool)
+    top[int(2.0 / mm_per_px) :, cols] = True
+    floor = np.nanmin(line) if np.isfinite(line).any() else h
+    top[max(0, int(floor - 1.5 / mm_per_px)) :, :] = False
+    masks["fascia"] = top & (sm > thr)
+    return masks
+
+
+def phantom_masks(
+    img: np.ndarray, labels: np.ndarray, kinds: dict[int, str], mm_per_px: float
+) -> Labelled:
+    """The phantom's tissues from its label image (`kinds`: label value -> structure kind):
+    muscle = muscle pixels 0.5 mm or more inside their structure; fascia = the 0.4 mm band
+    on either side of a muscle's border with another structure; the bone surface = the
+    first bone pixel down each column, refined to the brightest pixel within 1 mm (the
+    line's thickness measured on the image), its shadow SHADOW_MM below."""
+    kind = np.vectorize(lambda v: kinds.get(int(v), "connective"), otypes=[object])(np.arange(256))
+    kimg = kind[labels]
+    is_muscle = kimg == "muscle"
+    inner = max(1, int(round(0.5 / mm_per_px)))
+    band = max(1, int(round(0.4 / mm_per_px)))
+    muscle = np.zeros_like(is_muscle)
+    for v in np.unique(labels[is_muscle]):
+        muscle |= ndimage.binary_erosion(labels == v, iterations=inner)
+    border = np.zeros_like(is_muscle)
+    border[1:, :] |= (labels[1:, :] != labels[:-1, :]) & (is_muscle[1:, :] | is_muscle[:-1, :])
+    border[:, 1:] |= (labels[:, 1:] != labels[:, :-1]) & (is_muscle[:, 1:] | is_muscle[:, :-1])
+    fascia = ndimage.binary_dilation(border, iterations=band)
+    bone = kimg == "bone"
+    has = bone.any(axis=0)
+    first = np.where(has, np.argmax(bone, axis=0).astype(float), np.nan)
+    first[first == 0] = np.nan  # bone at the very top: no surface seen
+    line = refine_to_peak(img, first, mm_per_px)
+    thick = line_thickness_mm(img, line, mm_per_px)
+    masks = bone_masks(img.shape, line, mm_per_px, thick)
+    masks["shadow"] &= bone  # below the surface, inside the bone
+    masks["muscle"] = muscle
+    masks["fascia"] = fascia
+    return Labelled(img, masks, mm_per_px, line)
+
+
+# ------------------------------------------------------------------ the figures
+def histogram(values: np.ndarray) -> np.ndarray:
+    h = np.bincount(values.astype(np.uint8).ravel(), minlength=256).astype(float)
+    return h / max(h.sum(), 1.0)
+
+
+def emd_grey(h1: np.ndarray, h2: np.ndarray) -> float:
+    """Earth mover's distance between two 256-bin grey histograms, in grey levels."""
+    g = np.arange(256)
+    return float(stats.wasserstein_distance(g, g, h1 + 1e-12, h2 + 1e-12))
+
+
+def tissue_stats(images: list[Labelled]) -> dict[str, TissueStats]:
+    """Every tissue's figures, pooled over `images` (pixels pooled; the autocorrelation
+    widths averaged, weighted by each image's pixel count)."""
+    out: dict[str, TissueStats] = {}
+    for name in TISSUES:
+        vals, imgs, masks, sp = [], [], [], []
+        for im in images:
+            m = im.masks.get(name)
+            if m is None or not m.any():
+                continue
+            vals.append(im.pixels[m])
+            imgs.append(im.pixels)
+            masks.append(m)
+            sp.append(im.mm_per_px)
+        if not vals:
+            continue
+        v = np.concatenate(vals).astype(float)
+        sd = float(v.std())
+        ax, lat = acf_widths(imgs, masks, sp)
+        ts = TissueStats(
+            name,
+            int(v.size),
+            float(v.mean()),
+            float(np.median(v)),
+            float(v.mean() / sd) if sd > 0 else float("inf"),
+            ax,
+            lat,
+            histogram(v),
+        )
+        if name == "bone surface":
+            ts.extra["line thickness mm"] = _pooled_thickness(images)
+        if name == "shadow":
+            ts.extra["shadow contrast"] = _shadow_contrast(images)
+        out[name] = ts
+    return out
+
+
+def _pooled_thickness(images: list[Labelled]) -> float:
+    t = [
+        line_thickness_mm(im.pixels, im.bone_line, im.mm_per_px)
+        for im in images
+        if im.bone_line is not None and np.isfinite(im.bone_line).any()
+    ]
+    t = [x for x in t if np.isfinite(x)]
+    return float(np.median(t)) if t else float("nan")
+
+
+def _shadow_contrast(images: list[Labelled]) -> float:
+    """(above - shadow) / (above + shadow) of the mean grey: 1 = a black shadow, 0 = none."""
+    above = np.concatenate(
+        [im.pixels[im.masks["above bone"]] for im in images if "above bone" in im.masks]
+        or [np.zeros(0)]
+    )
+    shadow = np.concatenate(
+        [im.pixels[im.masks["shadow"]] for im in images if "shadow" in im.masks] or [np.zeros(0)]
+    )
+    if above.size == 0 or shadow.size == 0:
+        return float("nan")
+    a, s = float(above.mean()), float(shadow.mean())
+    return (a - s) / (a + s) if a + s > 0 else float("nan")
+
+
+def relative_difference(phantom: float, real: float) -> float:
+    """(phantom - real) / |real|: the 20 % band of docs/phantom.md §8 is |.| <= 0.2."""
+    if not (np.isfinite(phantom) and np.isfinite(real)) or real == 0:
+        return float("nan")
+    return (phantom - real) / abs(real)
+
+
+# ------------------------------------------------------------------ a quick phantom image
+def phantom_slab(phantom, y_mm: float, half_mm: float = 4.0):
+    """The phantom cut to the slab |y - y_mm| <= half_mm (the same structures and grid
+    spacing): a short-axis image's neighbourhood, synthesised in a fraction of the region's
+    time. The beam and the PSF are along z and x, y (elevation) only blurs over 2-3 mm,
+    so the slab's middle plane has the region's own statistics."""
+    from dataclasses import replace
+
+    g = phantom.grid
+    sl = g.index_range(1, y_mm - half_mm, y_mm + half_mm)
+    origin = list(g.origin_mm)
+    origin[1] = g.origin_mm[1] + g.spacing_mm * sl.start
+    grid = replace(g, shape=(g.shape[0], sl.stop - sl.start, g.shape[2]), origin_mm=tuple(origin))
+    return replace(phantom, grid=grid, labels=np.ascontiguousarray(phantom.labels[:, sl, :]))
+
+
+def slab_image(phantom, volume: np.ndarray, x_mm: tuple[float, float], depth_mm: float,
+               mm_per_px: float):  # fmt: skip
+    """The short-axis plane through the slab's middle, x in `x_mm`, from the skin to
+    `depth_mm`, resampled (trilinear, as the engine's reslice) to `mm_per_px`, with its
+    labels (nearest)."""
+    g = phantom.grid
+    j = g.shape[1] // 2
+    xs = np.arange(x_mm[0], x_mm[1], mm_per_px)
+    zs = np.arange(0.0, depth_mm, mm_per_px) + g.origin_mm[2]
+    ii = (xs - g.origin_mm[0]) / g.spacing_mm
+    kk = (zs - g.origin_mm[2]) / g.spacing_mm
+    coords = np.meshgrid(kk, ii, indexing="ij")
+    img = ndimage.map_coordinates(volume[:, j, :].T.astype(np.float32), coords, order=1)
+    lab = ndimage.map_coordinates(phantom.labels[:, j, :].T, coords, order=0)
+    return np.clip(np.round(img), 0, 255).astype(np.uint8), lab

@@ -1,0 +1,135 @@
+"""The realism statistics (husp/phantom/realism.py) on synthetic images whose answers are
+known: Gaussian profiles, fully developed speckle of a known PSF, a bone line of known depth
+and thickness under a brighter superficial streak, shifted histograms."""
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from husp.phantom import realism
+
+MM = 0.05  # mm per pixel of the synthetic images
+
+
+def _speckle(shape, sig_ax_px, sig_lat_px, seed=0):
+    """Complex field of fully developed speckle: white circular Gaussian scatterers
+    convolved with a Gaussian amplitude PSF of sigma (axial, lateral) pixels."""
+    rng = np.random.default_rng(seed)
+    w = rng.standard_normal(shape) + 1j * rng.standard_normal(shape)
+    f = ndimage.gaussian_filter(w.real, (sig_ax_px, sig_lat_px)) + 1j * ndimage.gaussian_filter(
+        w.imag, (sig_ax_px, sig_lat_px)
+    )
+    return f
+
+
+def test_fwhm_of_a_gaussian_profile():
+    x = np.arange(-50, 51)
+    sigma = 7.3
+    prof = np.exp(-(x**2) / (2 * sigma**2))
+    assert realism.fwhm_of_profile(prof, 0.1) == pytest.approx(2.3548 * sigma * 0.1, rel=0.01)
+    assert np.isnan(realism.fwhm_of_profile(np.ones(21), 0.1))  # never falls to half
+
+
+def test_speckle_autocorrelation_widths_are_the_psf_widths():
+    """The intensity of speckle made by an amplitude PSF exp(-d^2 / 2 sigma^2) has the
+    autocovariance |exp(-d^2 / 4 sigma^2)|^2 = exp(-d^2 / 2 sigma^2): FWHM 2.355 sigma."""
+    sa, sl = 2.0, 6.0
+    inten = np.abs(_speckle((500, 700), sa, sl)) ** 2
+    mask = np.ones(inten.shape, bool)
+    ax, lat = realism.acf_widths([inten], [mask], [MM])
+    assert ax == pytest.approx(2.3548 * sa * MM, rel=0.1)
+    assert lat == pytest.approx(2.3548 * sl * MM, rel=0.1)
+
+
+def test_autocorrelation_counts_only_pairs_inside_an_irregular_mask():
+    """A disc of speckle inside a bright, smooth surround: the widths are the speckle's,
+    not the disc's outline's."""
+    inten = np.abs(_speckle((400, 400), 2.0, 5.0, seed=1)) ** 2
+    yy, xx = np.mgrid[:400, :400]
+    disc = (yy - 200) ** 2 + (xx - 200) ** 2 < 150**2
+    img = np.where(disc, inten, 50.0 * inten.mean())
+    ax, lat = realism.acf_widths([img], [disc], [MM])
+    assert ax == pytest.approx(2.3548 * 2.0 * MM, rel=0.12)
+    assert lat == pytest.approx(2.3548 * 5.0 * MM, rel=0.12)
+
+
+def test_rayleigh_envelope_mean_over_sd():
+    env = np.abs(_speckle((400, 400), 1.5, 3.0, seed=2))
+    grey = np.clip(env * (60.0 / env.mean()), 0, 255).astype(np.uint8)
+    im = realism.Labelled(grey, {"muscle": np.ones(grey.shape, bool)}, MM)
+    st = realism.tissue_stats([im])["muscle"]
+    assert st.mean_over_sd == pytest.approx(1.91, abs=0.08)
+    assert st.mean == pytest.approx(60.0, abs=1.0)
+    assert st.histogram.sum() == pytest.approx(1.0)
+
+
+def _bone_scene(seed=3):
+    """Speckle of grey ~40, a superficial bright streak (200) over a third of the width
+    at 5 mm, and a bone line at 20 mm (Gaussian depth profile of FWHM 0.8 mm, peak 220)
+    with a dark shadow (grey ~4) under it."""
+    h, w = 600, 600
+    env = np.abs(_speckle((h, w), 1.0, 3.0, seed=seed))
+    img = 40.0 * env / env.mean()
+    rows = np.arange(h)[:, None] * MM
+    line_mm = 20.0
+    img = np.where(rows > line_mm, img * 0.1, img)
+    sig = 0.8 / 2.3548
+    img = img + 220.0 * np.exp(-((rows - line_mm) ** 2) / (2 * sig**2)) * np.ones((1, w))
+    streak = np.exp(-((rows - 5.0) ** 2) / (2 * (0.1) ** 2)) * (np.arange(w) < w // 3)
+    img = img + 200.0 * streak
+    return np.clip(img, 0, 255).astype(np.uint8), line_mm
+
+
+def test_bone_line_found_below_a_brighter_streak():
+    img, line_mm = _bone_scene()
+    line = realism.refine_to_peak(img, realism.find_bone_line(img, MM), MM)
+    found = line[np.isfinite(line)]
+    assert found.size > 0.8 * img.shape[1]
+    assert np.abs(found * MM - line_mm).max() <= 0.2  # a quarter of its FWHM
+    assert realism.line_thickness_mm(img, line, MM) == pytest.approx(0.8, rel=0.15)
+
+
+def test_shadow_contrast_and_masks_from_the_line():
+    img, line_mm = _bone_scene()
+    im = realism.real_masks(img, MM, muscle_rows=(200, 360), muscle_cols=(0, 600))
+    st = realism.tissue_stats([im])
+    # speckle above (~40) over a shadow at a tenth of it: (1 - 0.1) / (1 + 0.1)
+    assert st["shadow"].extra["shadow contrast"] == pytest.approx(0.9 / 1.1, abs=0.05)
+    assert st["bone surface"].mean > 150
+    assert st["bone surface"].extra["line thickness mm"] == pytest.approx(0.8, rel=0.15)
+    # the streak at 5 mm is fascia-bright; nothing below the bone is fascia
+    rows = np.nonzero(im.masks["fascia"].any(axis=1))[0] * MM
+    assert rows.size and rows.max() < line_mm
+
+
+def test_phantom_masks_come_from_the_labels():
+    h, w = 400, 300
+    lab = np.zeros((h, w), np.uint8)
+    lab[:200] = 1  # muscle
+    lab[200:250] = 2  # another muscle: a fascia between them at row 200
+    lab[300:] = 3  # bone from 15 mm
+    img = np.full((h, w), 30, np.uint8)
+    img[300:303] = 200
+    img[303:] = 2
+    im = realism.phantom_masks(img, lab, {1: "muscle", 2: "muscle", 3: "bone"}, MM)
+    fascia_rows = np.nonzero(im.masks["fascia"].any(axis=1))[0]
+    assert {200, 250} <= set(fascia_rows)
+    assert not im.masks["muscle"][195:205].any()  # 0.5 mm inside each muscle only
+    assert np.all(np.abs(im.bone_line - 301) <= 1)
+    shadow_rows = np.nonzero(im.masks["shadow"].any(axis=1))[0] * MM
+    assert shadow_rows.min() >= 15.0 + realism.SHADOW_MM[0] - 2 * MM
+
+
+def test_emd_of_shifted_histograms_is_the_shift():
+    rng = np.random.default_rng(4)
+    a = np.clip(rng.normal(80, 10, 100000), 0, 255).astype(np.uint8)
+    h1, h2 = realism.histogram(a), realism.histogram(a + 10)
+    assert realism.emd_grey(h1, h2) == pytest.approx(10.0, abs=0.05)
+    assert realism.emd_grey(h1, h1) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_relative_difference():
+    assert realism.relative_difference(1.2, 1.0) == pytest.approx(0.2)
+    assert realism.relative_difference(0.8, -1.0) == pytest.approx(1.8)
+    assert np.isnan(realism.relative_difference(1.0, 0.0))
+    assert np.isnan(realism.relative_difference(float("nan"), 1.0))
