@@ -75,6 +75,12 @@ TISSUES: dict[str, Tissue] = {
 }
 
 
+#: a vessel wall's diffuse echo (amplitude re unit speckle): kept low because a lateral PSF
+#: of 1-2 mm spreads the wall into a 2-3 mm lumen; the wall's bright top and bottom come
+#: from the specular term (the interfaces facing the beam)
+WALL_LEVEL = {"artery": 1.2, "vein": 0.7}
+
+
 @dataclass(frozen=True)
 class BModeParams:
     """Probe and display settings (defaults: an MSK linear probe at 10 MHz, §4)."""
@@ -93,6 +99,14 @@ class BModeParams:
     top_db: float = 36.0  # the level shown white (relative to muscle speckle)
     dynamic_range_db: float = 60.0
     seed: int = 1
+    # the system's resolution, measured on a real L14 scan (docs/phantom.md §8): FWHM of
+    # the PSF at the focus, mm; 0 = from the pulse and aperture alone (n_cycles, f_number)
+    psf_axial_fwhm_mm: float = 0.0
+    psf_lateral_fwhm_mm: float = 0.0
+    # the scanner's grey map after log compression: grey = 255 x^gamma, x the log-compressed
+    # level in [0, 1]; gamma > 1 darkens the lower greys (median below mean in speckle)
+    grey_gamma: float = 1.0
+    bone_roughness: float = 0.0  # SD of the log of the bone echo's variation along the surface
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -102,11 +116,14 @@ class BModeParams:
         return C_SOUND_M_S / (self.frequency_mhz * 1e6) * 1e3
 
     def axial_fwhm_mm(self) -> float:
+        if self.psf_axial_fwhm_mm > 0:
+            return self.psf_axial_fwhm_mm
         return self.n_cycles * self.wavelength_mm / 2.0
 
     def lateral_fwhm_mm(self, z_mm: np.ndarray) -> np.ndarray:
         d = (np.asarray(z_mm) - self.focus_mm) / self.depth_of_field_mm
-        return self.wavelength_mm * self.f_number * np.sqrt(1.0 + d**2)
+        focal = self.psf_lateral_fwhm_mm or self.wavelength_mm * self.f_number
+        return focal * np.sqrt(1.0 + d**2)
 
     def tgc_gain(self, z_mm: np.ndarray) -> np.ndarray:
         db = 2.0 * self.frequency_mhz * self.tgc_alpha_db_cm_mhz * np.asarray(z_mm) / 10.0
@@ -170,7 +187,7 @@ def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarra
                     box,
                     rng,
                     st.wall_mm,
-                    3.0 if st.kind == "artery" else 1.5,
+                    WALL_LEVEL[st.kind],
                 )
     return s
 
@@ -187,8 +204,11 @@ def _fat_texture(s, own, g, rng, box):
     xs, ys, zs = (g.axis(n)[box[n]] for n in range(3))
     nx, ny = len(xs), len(ys)
     h = ndimage.gaussian_filter(rng.standard_normal((nx, ny)), 4.0 / g.spacing_mm) * 25.0
-    h2 = ndimage.gaussian_filter(rng.standard_normal((nx, ny)), 1.5 / g.spacing_mm) * 6.0
-    phase = (zs[None, None, :] + h[:, :, None] + 0.3 * h2[:, :, None]) / 2.2
+    # septa wander: a short-scale warp (~1 mm over 1.5 mm) makes them irregular, oblique
+    # and branching sheets rather than evenly spaced parallel lines
+    h2 = ndimage.gaussian_filter(rng.standard_normal((nx, ny)), 1.5 / g.spacing_mm)
+    h2 *= 1.0 / max(float(h2.std()), 1e-9)
+    phase = (zs[None, None, :] + h[:, :, None] + h2[:, :, None]) / 2.2
     sheet = np.abs(phase - np.round(phase)) < 0.06
     gaps = ndimage.gaussian_filter(rng.standard_normal((nx, ny)), 1.2 / g.spacing_mm)
     sheet &= (gaps > np.quantile(gaps, 0.5))[:, :, None]
@@ -221,7 +241,7 @@ def _muscle_texture(sub, own, g, box, rng, pennation_deg):
     # epimysium / fascia: a bright sheath at the muscle's border ("crisp fascial
     # borders", reference §1 view 8)
     rim = own & ~ndimage.binary_erosion(own, iterations=1, border_value=1)
-    sub[rim] = sub[rim] + 2.5 * complex_gaussian(rng, (int(rim.sum()),))
+    sub[rim] = sub[rim] + 6.0 * complex_gaussian(rng, (int(rim.sum()),))
 
 
 def _fibril_texture(sub, own, u, v, ds, rng, level):
@@ -314,7 +334,15 @@ def specular_and_transmission(zmap: np.ndarray, ds: float, params: BModeParams):
     cols = np.nonzero(hard.any(axis=2))
     dec = 10.0 ** (-params.surface_decay_db_per_mm * ds / 20.0)
     hc = hard[cols]
+    # a cortex is not a mirror: its echo varies along the surface (roughness, a lognormal
+    # factor correlated over ~1 mm), so the bone line is a bright, slightly broken line
+    # rather than a smooth polished dome
+    rng = np.random.default_rng(params.seed + 104729)
+    rough = ndimage.gaussian_filter(rng.standard_normal(zs.shape[:2]), 0.5 / ds)
+    rough *= params.bone_roughness / max(float(rough.std()), 1e-9)
+    rough = np.exp(rough - 0.5 * params.bone_roughness**2).astype(np.float32)
     tail = signal.lfilter([1.0 - dec], [1.0, -dec], spec[cols] * hc, axis=-1)
+    tail *= rough[cols][:, None]
     spec *= np.float32(params.specular_gain)
     spec[cols] = spec[cols] * (1 - hc) + (2.5 * params.bone_gain * tail).astype(np.float32)
     # two-way amplitude transmission prod(1 - R), R = r^2, on the columns that meet bone
@@ -366,9 +394,11 @@ def synthesise(phantom, params: BModeParams = BModeParams(), tissues=TISSUES) ->
     s += spec.astype(np.complex64)
     del spec
     s *= att
-    beamform(s, g, params)
+    # receiver noise, band-limited by the same receive filter and beamformer as the echoes:
+    # a dim speckle that the TGC lifts at depth (the grey floor of a shadow), not snow
     rng = np.random.default_rng(params.seed + 7919)
     s += complex_gaussian(rng, s.shape) * np.float32(10 ** (params.noise_db / 20))
+    beamform(s, g, params)
     env = np.abs(s).astype(np.float32)
     del s
     env *= params.tgc_gain(g.axis(2)).astype(np.float32)[None, None, :]
@@ -378,5 +408,7 @@ def synthesise(phantom, params: BModeParams = BModeParams(), tissues=TISSUES) ->
 def log_compress(env: np.ndarray, params: BModeParams) -> np.ndarray:
     db = 20.0 * np.log10(np.maximum(env, 1e-12))
     lo = params.top_db - params.dynamic_range_db
-    out = (db - lo) * (255.0 / params.dynamic_range_db)
-    return np.clip(out, 0, 255).astype(np.uint8)
+    x = np.clip((db - lo) * (1.0 / params.dynamic_range_db), 0.0, 1.0)
+    if params.grey_gamma != 1.0:
+        x **= params.grey_gamma
+    return (x * 255.0).astype(np.uint8)
