@@ -67,3 +67,11 @@ def test_synthesis_is_reproducible_by_seed(wrist):
     assert a.tobytes() == b.tobytes()
     _, c = _synthesise(phantom, dataclasses.replace(params, seed=params.seed + 1), half_mm=1.0)
     assert not np.array_equal(a, c)
+
+
+def test_bundled_cases_render_at_display_resolution():
+    """At least 600 px across the probe (docs/phantom.md §3), not the voxel grid."""
+    for name, region in library.REGIONS.items():
+        p = region.probe
+        assert p["width_mm"] / p["mm_per_px"] >= 600, name
+        assert p["mm_per_px"] < region.spacing_mm, name
