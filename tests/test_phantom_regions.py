@@ -98,6 +98,12 @@ def test_a_case_may_have_its_own_teaching_folder(elbow):
         ("seed = 37", 'seed = "37"', "region.bmode.seed: must be an integer"),
         ("focus_mm = 14.0", 'focus_mm = "deep"', "region.bmode.focus_mm: must be a finite number"),
         ("mm_per_px = 0.063", "mm_per_px = 0", "region.probe.mm_per_px: must be > 0"),
+        ("grey_gamma = 1.7", "grey_gamma = 0.0", "region.bmode.grey_gamma: must be > 0"),
+        (
+            "psf_lateral_fwhm_mm = 1.0",
+            "psf_lateral_fwhm_mm = -1.0",
+            "region.bmode.psf_lateral_fwhm_mm: must be >= 0",
+        ),
         ('plus_y = "medially"\n', "", "region.axis_words.plus_y: is required"),
         ('id = "elbow-test"', 'id = "Elbow Test"', "cases[0].id: must be lower-case"),
         ('pad_origin_r = "superior pole"', "pad_origin_r = [1.0]", "cases[0].pad_origin_r"),

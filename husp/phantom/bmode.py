@@ -81,6 +81,14 @@ TISSUES: dict[str, Tissue] = {
 WALL_LEVEL = {"artery": 1.2, "vein": 0.7}
 
 
+class ParamError(ValueError):
+    """A B-mode setting out of its range: `key` names it."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(f"{key}: {message}")
+        self.key, self.message = key, message
+
+
 @dataclass(frozen=True)
 class BModeParams:
     """Probe and display settings (defaults: an MSK linear probe at 10 MHz, §4)."""
@@ -107,6 +115,13 @@ class BModeParams:
     # level in [0, 1]; gamma > 1 darkens the lower greys (median below mean in speckle)
     grey_gamma: float = 1.0
     bone_roughness: float = 0.0  # SD of the log of the bone echo's variation along the surface
+
+    def __post_init__(self):
+        for name in ("psf_axial_fwhm_mm", "psf_lateral_fwhm_mm", "bone_roughness"):
+            if not getattr(self, name) >= 0:
+                raise ParamError(name, "must be >= 0")
+        if not self.grey_gamma > 0:
+            raise ParamError("grey_gamma", "must be > 0")
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -25,7 +25,7 @@ from types import ModuleType
 
 import numpy as np
 
-from husp.phantom.bmode import BModeParams
+from husp.phantom.bmode import BModeParams, ParamError
 
 REGIONS_DIR = Path(__file__).resolve().parent / "regions"
 CASES_FILE = "cases.toml"
@@ -267,7 +267,10 @@ def load_region(folder: str | Path) -> Region:
         if k == "seed" and (isinstance(v, bool) or not isinstance(v, int)):
             raise bmode_t.err(k, "must be an integer")
         bmode_t.num(k)
-    bmode = BModeParams(**bmode_raw)
+    try:
+        bmode = BModeParams(**bmode_raw)
+    except ParamError as e:
+        raise bmode_t.err(e.key, e.message) from None
     words = _axis_words(r)
     module = _import_anatomy(folder, name)
     landmarks = module.__dict__.get("LANDMARKS", {})
