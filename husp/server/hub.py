@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from husp import REPO_ROOT
+from husp.cases.errors import CaseError
 from husp.server import shapes
 from husp.server.frames import encode_frame
 from husp.server.jsonsafe import dumps
@@ -51,6 +52,8 @@ class Hub:
         self._source_task: asyncio.Task | None = None
         self.recordings_dir = Path(recordings_dir)
         self.recorder: Recorder | None = None
+        #: the page that started the recording: its target's state changes are logged
+        self.recording_page = None
         self.latency_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_KEEP)
         self.server_ms: collections.deque[float] = collections.deque(maxlen=LATENCY_KEEP)
         self.clients: set = set()  # the pages (husp.server.page.Page)
@@ -99,6 +102,28 @@ class Hub:
             self.source, self.source_spec = new, spec
             self._source_task = asyncio.create_task(self._run_source(new))
         log.info("pose source: %s", new.label)
+        await self.open_replayed_case(new)
+
+    async def open_replayed_case(self, source: Source) -> None:
+        """A replay whose header names a case (and target) of the library opens it on every
+        page: the poses are played onto the case they were recorded on."""
+        meta = getattr(source, "meta", None) or {}
+        case_id, target = meta.get("case"), meta.get("target")
+        if not case_id:
+            return
+        if case_id not in self.library.ids():
+            log.warning("replay %s: its case %r is not in the library", source.label, case_id)
+            return
+        try:
+            await self.library.open(case_id)
+        except (KeyError, CaseError) as e:
+            log.warning("replay %s: case %r is unusable: %s", source.label, case_id, e)
+            return
+        for page in list(self.clients):
+            page.case_id, page.target_id = case_id, target
+            page.dirty = True
+            page.acked.set()
+            await page.send_json(shapes.case_opened(case_id, target))
 
     async def _run_source(self, source: Source) -> None:
         try:
@@ -109,21 +134,27 @@ class Hub:
             log.exception("pose source %s failed", source.label)
             source.state, source.detail = "failed", str(e)
 
-    def start_recording(self) -> Path:
-        """A new recording (OSError if it cannot even start: the page is told)."""
+    def start_recording(self, meta: dict | None = None, page=None) -> Path:
+        """A new recording (OSError if it cannot even start: the page is told). `meta` names
+        the case, target, trainee and exercise in its header; `page` is the page whose
+        target-state changes it logs."""
         self.stop_recording()
         self.recording_error = None
         try:
-            self.recorder = new_recorder(self.recordings_dir, on_error=self._recording_failed)
+            self.recorder = new_recorder(
+                self.recordings_dir, on_error=self._recording_failed, meta=meta
+            )
         except OSError as e:
             self.recording_error = f"cannot record: {e.strerror or e}"
             raise
         self.slot.listeners.append(self.recorder.write)
+        self.recording_page = page
         log.info("recording poses to %s", self.recorder.path)
         return self.recorder.path
 
     def stop_recording(self) -> None:
         rec, self.recorder = self.recorder, None
+        self.recording_page = None
         if rec is None:
             return
         with contextlib.suppress(ValueError):
@@ -165,6 +196,12 @@ class Hub:
         self, case_id: str, pose: Pose, contours: bool, encoding: str, target: str | None = None
     ) -> bytes:
         """One encoded frame for (case, pose); shared by every page showing the same."""
+        return (await self.render_frame(case_id, pose, contours, encoding, target))[0]
+
+    async def render_frame(
+        self, case_id: str, pose: Pose, contours: bool, encoding: str, target: str | None = None
+    ) -> tuple[bytes, dict | None]:
+        """render() and the frame's `target` (state, distance, missing structures) or None."""
         key = (case_id, pose.seq, contours, encoding, target)
         async with self._render_lock:
             hit = self._render_cache.get(key)
@@ -173,14 +210,14 @@ class Hub:
             case = self.library.get(case_id)
             loop = asyncio.get_running_loop()
 
-            def work() -> bytes:
+            def work() -> tuple[bytes, dict | None]:
                 image, header = case.frame(pose, contours=contours, target_id=target)
                 meta = shapes.frame(header, case_id, pose, time.monotonic_ns())
-                return encode_frame(meta, image, encoding)
+                return encode_frame(meta, image, encoding), meta.get("target")
 
-            data = await loop.run_in_executor(None, work)
-            self._render_cache = {key: data}
-            return data
+            got = await loop.run_in_executor(None, work)
+            self._render_cache = {key: got}
+            return got
 
     def latency_summary(self) -> dict:
         return shapes.latency(self.latency_ms, self.server_ms)

@@ -59,6 +59,7 @@ class Page:
         # seq -> t_src_ns of the frames sent whose `drawn` report has not come yet
         self.sent: dict[int, int] = {}
         self.in_flight: int | None = None  # the seq whose `ack` releases the next frame
+        self.logged_target: tuple | None = None  # (target id, state) last logged in a recording
 
     async def send_json(self, obj: dict) -> None:
         if not self.ws.closed:
@@ -85,9 +86,10 @@ class Page:
                 del self.sent[min(self.sent)]
             if self.case_id is not None:
                 try:
-                    data = await self.hub.render(
+                    data, target = await self.hub.render_frame(
                         self.case_id, pose, self.contours, self.encoding, self.target_id
                     )
+                    self.log_target(pose, target)
                 except Exception as e:
                     log.exception("rendering %s failed", self.case_id)
                     await self.send_json(shapes.error(f"render failed: {e}"))
@@ -98,6 +100,24 @@ class Page:
                     await self.ws.send_bytes(data)
             else:
                 await self.send_json(shapes.pose_message(pose))
+
+    def log_target(self, pose, target: dict | None) -> None:
+        """Into the recording this page started: each change of its target's state."""
+        rec = self.hub.recorder
+        if rec is None or self.hub.recording_page is not self or target is None:
+            return
+        now = (target["id"], target["state"])
+        if now != self.logged_target:
+            self.logged_target = now
+            rec.note(
+                pose.t_src_ns,
+                "target",
+                target=target["id"],
+                state=target["state"],
+                distance_mm=round(target["distance_mm"], 3),
+                angle_deg=round(target["angle_deg"], 3),
+                missing=target["structures_missing"],
+            )
 
     async def handle(self, text: str) -> None:
         if len(text) > MAX_MESSAGE_BYTES:
@@ -203,9 +223,16 @@ class Page:
         on = msg.get("on")
         if not isinstance(on, bool):
             raise MessageError("'on' must be true or false")
+        meta = {"case": self.case_id, "target": self.target_id}
+        for k in ("trainee", "exercise"):
+            v = msg.get(k)
+            if v is not None and (not isinstance(v, str) or not 0 < len(v) <= 64):
+                raise MessageError(f"'{k}' must be a name (1 to 64 characters) or null")
+            meta[k] = v
         if on:
+            self.logged_target = None
             try:
-                self.hub.start_recording()
+                self.hub.start_recording(meta, page=self)
             except OSError:
                 await broadcast(self.hub, self.hub.status())
                 raise MessageError(self.hub.recording_error) from None

@@ -194,6 +194,11 @@ def case_selected(case_id: str | None) -> dict:
     return message("case", id=case_id)
 
 
+def case_opened(case_id: str, target: str | None) -> dict:
+    """Unasked: a replay opened the case (and target, or null) it was recorded on."""
+    return message("case", id=case_id, target=target)
+
+
 def error(text: str) -> dict:
     return message("error", message=text)
 

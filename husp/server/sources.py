@@ -13,6 +13,7 @@ arrived, and reports its state for the page's status bar.
 import asyncio
 import collections
 import contextlib
+import dataclasses
 import errno
 import itertools
 import json
@@ -27,7 +28,10 @@ from husp.server.pose import Pose, PoseSlot
 log = logging.getLogger("husp.server.sources")
 
 RECORDING_FORMAT = "husp-session"
-RECORDING_VERSION = 1
+RECORDING_VERSION = 2  # 2: the header names case, target, trainee, exercise; event rows
+READABLE_VERSIONS = (1, 2)
+#: what a recording's header may name (null when not known)
+HEADER_FIELDS = ("case", "target", "trainee", "exercise")
 ORIENTATION_FIELDS = ("roll_deg", "pitch_deg", "yaw_deg")
 PAD_FIELDS = ("x_mm", "y_mm")
 MAX_LINE = 4096  # a row is about 100 characters; a longer line is not one
@@ -143,6 +147,10 @@ class ManualSource(Source):
 class Recorder:
     """Writes every pose as one JSON line; `ReplaySource` plays the file back.
 
+    The header names the case, target, trainee and exercise (`meta`, any of them null);
+    `note()` writes an event row (`{"t_s", "event", ...}`: a target-state change) between
+    the poses, on the poses' clock.
+
     The file is created new (never overwriting one: `FileExistsError`). Lines are written
     in whole-line chunks; if a write fails (disk full, I/O error) the file is cut back to
     its last complete line, the recorder stops (`error` says why, `kept` how many poses
@@ -150,7 +158,7 @@ class Recorder:
 
     FLUSH_BYTES = 8192
 
-    def __init__(self, path: Path, on_error=None) -> None:
+    def __init__(self, path: Path, on_error=None, meta: dict | None = None) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -162,6 +170,8 @@ class Recorder:
         self.error: str | None = None
         self.on_error = None
         header = {"format": RECORDING_FORMAT, "version": RECORDING_VERSION, "units": "mm, deg"}
+        self.meta = {k: (meta or {}).get(k) for k in HEADER_FIELDS}
+        header.update(self.meta)
         self._buf += (json.dumps(header) + "\n").encode()
         self._flush()
         if self.error is not None:  # not even the header fitted: no recording at all
@@ -183,6 +193,17 @@ class Recorder:
         row.update({k: round(getattr(pose, k), 4) for k in PAD_FIELDS + ORIENTATION_FIELDS})
         self._buf += (json.dumps(row) + "\n").encode()
         self.count += 1
+        if len(self._buf) >= self.FLUSH_BYTES:
+            self._flush()
+
+    def note(self, t_src_ns: int, event: str, **fields) -> None:
+        """An event row at the time of the pose it belongs to (t_src_ns)."""
+        if self._fd is None:
+            return
+        if self._t0 is None:
+            self._t0 = t_src_ns
+        row = {"t_s": round((t_src_ns - self._t0) * 1e-9, 6), "event": event, **fields}
+        self._buf += (json.dumps(row, allow_nan=False) + "\n").encode()
         if len(self._buf) >= self.FLUSH_BYTES:
             self._flush()
 
@@ -237,7 +258,7 @@ class Recorder:
         self._close_fd()
 
 
-def new_recorder(folder: Path, on_error=None) -> Recorder:
+def new_recorder(folder: Path, on_error=None, meta: dict | None = None) -> Recorder:
     """A Recorder on a new file session-YYYYMMDD-HHMMSS.jsonl in `folder`; a second one in
     the same second gets -2, -3, ...: a recording is never overwritten."""
     folder = Path(folder)
@@ -251,7 +272,7 @@ def new_recorder(folder: Path, on_error=None) -> Recorder:
     for i in range(1, 1000):
         name = f"{stem}.jsonl" if i == 1 else f"{stem}-{i}.jsonl"
         try:
-            return Recorder(folder / name, on_error)
+            return Recorder(folder / name, on_error, meta)
         except FileExistsError:
             continue
     raise FileExistsError(errno.EEXIST, "999 recordings this second already", str(folder))
@@ -275,13 +296,30 @@ def _parse_line(line: str):
     return json.loads(line, parse_constant=_no_constants)
 
 
+@dataclasses.dataclass
+class Session:
+    """A recording read back: its header's names (HEADER_FIELDS, None when not named), the
+    pose rows, the event rows, and a note ('' or why the file ends early)."""
+
+    meta: dict
+    rows: list[dict]
+    events: list[dict]
+    note: str
+
+
 def load_recording(path: Path) -> tuple[list[dict], str]:
-    """The rows of a recorded session and a note ('' or why the file ends early); a clear
-    ValueError naming the line on a bad file. A last line cut short (a recording that
-    ended with the disk full, or a crash) is left out and said so in the note: the rows
-    before it replay."""
+    """The pose rows of a recorded session and a note (load_session without the rest)."""
+    s = load_session(path)
+    return s.rows, s.note
+
+
+def load_session(path: Path) -> Session:
+    """A recorded session; a clear ValueError naming the line on a bad file. A last line cut
+    short (a recording that ended with the disk full, or a crash) is left out and said so in
+    the note: the rows before it replay."""
     path = Path(path)
     rows: list[dict] = []
+    events: list[dict] = []
     note = ""
     with path.open(encoding="utf-8", errors="replace") as f:
         first = f.readline(MAX_LINE + 1)
@@ -293,8 +331,14 @@ def load_recording(path: Path) -> tuple[list[dict], str]:
             raise ValueError(f"{path}:1: not a HUSP session recording ({e})") from None
         if not isinstance(header, dict) or header.get("format") != RECORDING_FORMAT:
             raise ValueError(f"{path}:1: not a HUSP session recording (no '{RECORDING_FORMAT}')")
-        if header.get("version") != RECORDING_VERSION:
+        if header.get("version") not in READABLE_VERSIONS:
             raise ValueError(f"{path}:1: recording version {header.get('version')!r} unsupported")
+        meta = {}
+        for k in HEADER_FIELDS:
+            v = header.get(k)
+            if v is not None and (not isinstance(v, str) or len(v) > 200):
+                raise ValueError(f"{path}:1: header: {k!r} must be a name or null")
+            meta[k] = v
         n = 1
         while line := f.readline(MAX_LINE + 1):
             n += 1
@@ -307,6 +351,11 @@ def load_recording(path: Path) -> tuple[list[dict], str]:
                 if not isinstance(row, dict):
                     raise TypeError("a row is a JSON object")
                 t = _number(row, "t_s")
+                if "event" in row:
+                    if not isinstance(row["event"], str):
+                        raise TypeError("'event' is not a name")
+                    events.append({**row, "t_s": t})
+                    continue
                 vals = {k: _number(row, k) for k in PAD_FIELDS + ORIENTATION_FIELDS}
             except (ValueError, KeyError, TypeError, RecursionError) as e:
                 if not line.endswith("\n") and not f.read(1):  # the last line, cut short
@@ -317,7 +366,7 @@ def load_recording(path: Path) -> tuple[list[dict], str]:
             rows.append({"t_s": t, **vals})
     if not rows:
         raise ValueError(f"{path}: recording holds no poses")
-    return rows, note
+    return Session(meta, rows, events, note)
 
 
 def read_recording(path: Path) -> list[dict]:
@@ -339,7 +388,8 @@ class ReplaySource(Source):
     def __init__(self, slot: PoseSlot, path: Path, loop: bool = True) -> None:
         super().__init__(slot)
         self.path = Path(path)
-        self.rows, self.detail = load_recording(self.path)
+        session = load_session(self.path)
+        self.rows, self.detail, self.meta = session.rows, session.note, session.meta
         self.loop = loop
         self._at, self._tail = replay_schedule([r["t_s"] for r in self.rows])
 

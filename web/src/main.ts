@@ -215,8 +215,19 @@ link.on("pose", (msg) => {
 
 link.on("open", () => void statusPanel.fillSources());
 
+// unasked: a replay opened the case (and target) it was recorded on; the page follows it
+link.on("case", (msg) => {
+  if (!msg.id || msg.target === undefined) return; // a reply to the page's own selection
+  if (msg.id !== state.info?.id) void selectCase(msg.id, msg.target ?? undefined);
+  else if (msg.target && msg.target !== state.targetId) {
+    state.targetId = msg.target;
+    targetPanel.showTarget(msg.target);
+    renderTeaching();
+  }
+});
+
 // --- cases ---------------------------------------------------------------------------
-async function selectCase(id: string): Promise<void> {
+async function selectCase(id: string, targetId?: string): Promise<void> {
   const got = await fetchCase(id);
   if ("error" in got) {
     teaching.loadFailed(id, got.error);
@@ -234,7 +245,8 @@ async function selectCase(id: string): Promise<void> {
   state.words = anatomicalWords(info.pad.axis_words) ?? DEFAULT_WORDS;
   padMouse.recentre(); // start at the pad's centre: the trainee has to find the target
   targetPanel.setTargets(info.targets);
-  state.targetId = info.targets[0]?.id ?? null;
+  state.targetId = info.targets.find((t) => t.id === targetId)?.id ?? info.targets[0]?.id ?? null;
+  if (state.targetId) targetPanel.showTarget(state.targetId);
   us.priority = info.targets.flatMap((t) => t.required_structures ?? []);
   link.send({ type: "select_case", id });
   sendOptions();

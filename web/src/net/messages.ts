@@ -164,10 +164,11 @@ export interface PongMessage {
   t_server_ns: number;
 }
 
-/** The selection took effect. */
+/** The selection took effect; or, unasked, a replay opened the case (and target) it was recorded on. */
 export interface CaseMessage {
   type: "case";
   id: string | null;
+  target?: string | null;
 }
 
 /** A message of the page was rejected (or a recording failed). */
@@ -246,6 +247,8 @@ export interface SetSourceMessage {
 export interface RecordMessage {
   type: "record";
   on: boolean;
+  trainee?: string | null;
+  exercise?: string | null;
 }
 
 export type PageMessage =

@@ -28,6 +28,11 @@ export class TargetPanel {
     sel.hidden = targets.length < 2;
   }
 
+  /** Shows `id` as the chosen target (a replay picked it). */
+  showTarget(id: string): void {
+    this.select.value = id;
+  }
+
   /** The badge and, with the path shown, the steps that remain (in the case's words). */
   render(t: TargetState | null, pose: Pose | null, showPath: boolean, words: PadWords): void {
     const { badge, steps } = this;
