@@ -25,6 +25,7 @@ async def running_server(
         probe,
         tmp_path / "recordings",
     )
+    hub.history_path = tmp_path / "history.sqlite"  # never the user's own history
     runner = web.AppRunner(make_app(hub, web_dir))
     await runner.setup()
     site = web.TCPSite(runner, "127.0.0.1", 0)

@@ -168,7 +168,18 @@ PAGE_SAMPLES = {
     "orient": {"type": "orient", "roll_deg": 0.0, "pitch_deg": 0.0, "yaw_deg": 0.0},
     "recentre": {"type": "recentre"},
     "set_source": {"type": "set_source", "spec": "none"},
-    "record": {"type": "record", "on": False},
+    "record": {"type": "record", "on": False, "trainee": None, "exercise": None},
+    "exercise_start": {
+        "type": "exercise_start",
+        "exercise": "find_view",
+        "mode": "practice",
+        "trainee": "ana",
+        "target": None,
+        "hold_s": 2.0,
+    },  # fmt: skip
+    "exercise_declare": {"type": "exercise_declare"},
+    "exercise_answer": {"type": "exercise_answer", "col": 3, "row": 4},  # after it ended: ignored
+    "exercise_stop": {"type": "exercise_stop"},
 }
 
 
@@ -199,6 +210,18 @@ async def collect(url: str) -> dict[str, dict]:
             got["frame"] = await receive(
                 ws, of_type("frame", c=lambda m: m.get("contours") and m["target"]["box"])
             )
+            start = {**PAGE_SAMPLES["exercise_start"], "mode": "exam"}
+            await ws.send_str(json.dumps(start))
+            await ws.send_str(json.dumps(PAGE_SAMPLES["exercise_declare"]))
+            got["exercise"] = await receive(
+                ws, of_type("exercise", s=lambda m: m["state"] == "done")
+            )
+        async with s.get(url + "/api/trainees") as r:
+            got["TraineesAnswer"] = await r.json()
+        async with s.get(url + "/api/attempts") as r:
+            got["AttemptsAnswer"] = await r.json()
+        async with s.get(url + f"/api/attempts/{got['exercise']['attempt']}") as r:
+            got["AttemptDetail"] = await r.json()
     return got
 
 

@@ -35,6 +35,7 @@ def run_server(
     motion: str | None,
     banner: str = "",
     loopback_only: bool = True,
+    db: Path | None = None,
 ) -> int:
     from aiohttp import web
 
@@ -56,6 +57,8 @@ def run_server(
         print(f"husp serve: cannot listen on {host}:{port}: {e.strerror or e}", file=sys.stderr)
         return 2
     hub = Hub(library, factory, probe, recordings)
+    if db is not None:
+        hub.history_path = db
     app = make_app(hub, web_dir, loopback_only=loopback_only)
     if not (web_dir / "index.html").is_file():
         print(f"husp serve: warning: {web_dir}/index.html missing: run `make web`", file=sys.stderr)
@@ -107,6 +110,7 @@ def _serve(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         motion=args.motion,
         loopback_only=not args.i_know,
+        db=Path(args.db) if args.db else None,
     )
 
 
@@ -147,6 +151,7 @@ def _demo(args: argparse.Namespace) -> int:
         rate_hz=args.rate,
         motion=args.motion,
         banner=banner,
+        db=Path(args.db) if args.db else None,
     )
 
 
@@ -185,6 +190,11 @@ def _common(p: argparse.ArgumentParser, probe_default: str) -> None:
         default=None,
         help="virtual probe: a motion-stream CSV to play (default: live motion, from the "
         "orientation the page's keys and drag ask for)",
+    )
+    p.add_argument(
+        "--db",
+        default=None,
+        help="the trainees' history (default: $XDG_DATA_HOME/husp/history.sqlite)",
     )
     p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
 

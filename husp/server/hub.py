@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from husp import REPO_ROOT
+from husp.assess.db import default_db_path
 from husp.cases.errors import CaseError
 from husp.server import shapes
 from husp.server.frames import encode_frame
@@ -51,6 +52,8 @@ class Hub:
         self.source: Source = ManualSource(self.slot)
         self._source_task: asyncio.Task | None = None
         self.recordings_dir = Path(recordings_dir)
+        #: the trainees' history (husp/assess/db.py): `husp serve --db FILE`
+        self.history_path: Path = default_db_path()
         self.recorder: Recorder | None = None
         #: the page that started the recording: its target's state changes are logged
         self.recording_page = None
@@ -97,6 +100,10 @@ class Hub:
             # building a source may read a long recording or list the ports: off the loop
             loop = asyncio.get_running_loop()
             build = functools.partial(self.source_factory, spec, self.slot, trusted)
+            if spec.startswith("attempt:"):  # a stored attempt, replayed once
+                from husp.server.exercise import attempt_source
+
+                build = functools.partial(attempt_source, self.history_path, spec, self.slot)
             new = await loop.run_in_executor(None, build)  # ValueError on a bad spec
             await self._stop_source()
             self.source, self.source_spec = new, spec

@@ -19,7 +19,7 @@ import time
 from aiohttp import WSMsgType, web
 
 from husp.cases.errors import CaseError
-from husp.server import shapes
+from husp.server import exercise, shapes
 from husp.server.hub import Hub, broadcast
 from husp.server.jsonsafe import dumps
 from husp.server.middleware import json_response, origin_allowed
@@ -60,6 +60,7 @@ class Page:
         self.sent: dict[int, int] = {}
         self.in_flight: int | None = None  # the seq whose `ack` releases the next frame
         self.logged_target: tuple | None = None  # (target id, state) last logged in a recording
+        self.run = None  # the exercise attempt running on this page (husp/server/exercise.py)
 
     async def send_json(self, obj: dict) -> None:
         if not self.ws.closed:
@@ -74,6 +75,7 @@ class Page:
                 pass
             pose = await self.hub.slot.newer_than(last_seq, timeout=0.1)
             if pose is None:
+                await exercise.tick(self)
                 if not self.dirty:
                     continue
                 pose = self.hub.slot.pose
@@ -90,6 +92,8 @@ class Page:
                         self.case_id, pose, self.contours, self.encoding, self.target_id
                     )
                     self.log_target(pose, target)
+                    if exercise.feed(self, pose, target):
+                        await exercise.finish(self)
                 except Exception as e:
                     log.exception("rendering %s failed", self.case_id)
                     await self.send_json(shapes.error(f"render failed: {e}"))
@@ -133,7 +137,10 @@ class Page:
         handler = HANDLERS.get(msg["type"])
         if handler is None:
             raise MessageError(f"unknown message type {msg['type']!r}")
-        await handler(self, msg)
+        try:
+            await handler(self, msg)
+        except exercise.ExerciseMessageError as e:
+            raise MessageError(str(e)) from None
 
     async def on_ping(self, msg: dict) -> None:
         t = _num(msg, "t_page_ms", -1e15, 1e15)
@@ -253,6 +260,7 @@ HANDLERS = {
     "recentre": Page.on_recentre,
     "set_source": Page.on_set_source,
     "record": Page.on_record,
+    **exercise.HANDLERS,
 }
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.cases.errors import CaseError
-from husp.server import shapes, source_spec
+from husp.server import exercise, shapes, source_spec
 from husp.server.hub import Hub
 from husp.server.middleware import json_response
 from husp.server.page import HUB, serve_page
@@ -123,6 +123,9 @@ ROUTES = [
     ("GET", "/api/latency", api_latency),
     ("POST", "/api/latency", api_latency),
     ("GET", "/api/ports", api_ports),
+    ("GET", "/api/trainees", exercise.api_trainees),
+    ("GET", "/api/attempts", exercise.api_attempts),
+    ("GET", "/api/attempts/{id}", exercise.api_attempt),
     ("GET", "/{path:.*}", static_handler),
 ]
 

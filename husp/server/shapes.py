@@ -17,7 +17,7 @@ from husp.rotations import wrap_deg
 PROTOCOL_VERSION = 1
 
 #: the message types the server sends (`frame` is the JSON header of a binary frame)
-SENT_TYPES = ("hello", "cases", "status", "pose", "frame", "pong", "case", "error")
+SENT_TYPES = ("hello", "cases", "status", "pose", "frame", "pong", "case", "error", "exercise")
 
 
 def message(kind: str, **fields) -> dict:
@@ -234,3 +234,28 @@ def ports(found, recordings: list[str]) -> dict:
 
 def http_error(text: str) -> dict:
     return {"error": text}
+
+
+# --- exercises and the history (husp/server/exercise.py) -------------------------------
+
+
+def exercise(run, state: str, attempt=None) -> dict:
+    """An exercise attempt `running` (what it asks) or `done` (judged: score, metrics, id)."""
+    out = message(
+        "exercise", state=state, exercise=run.exercise, mode=run.mode, case=run.case_id,
+        target=run.target_id, trainee=run.trainee, hold_s=run.hold_s, question=run.question,
+    )  # fmt: skip
+    if attempt is not None:
+        out.update(
+            attempt=attempt.id, passed=attempt.passed, score=attempt.score,
+            answer=run.answer, metrics=attempt.metrics,
+        )  # fmt: skip
+    return out
+
+
+def trainees(rows: list[dict]) -> dict:
+    return {"trainees": rows}
+
+
+def attempts(rows: list[dict]) -> dict:
+    return {"attempts": rows}

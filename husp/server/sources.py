@@ -393,6 +393,19 @@ class ReplaySource(Source):
         self.loop = loop
         self._at, self._tail = replay_schedule([r["t_s"] for r in self.rows])
 
+    @classmethod
+    def of_rows(cls, slot: PoseSlot, rows: list[dict], label: str, meta: dict) -> "ReplaySource":
+        """A replay of rows held in memory (a stored attempt), played once."""
+        self = cls.__new__(cls)
+        Source.__init__(self, slot)
+        self.path = Path(label)
+        self.rows = [
+            {k: float(r[k]) for k in ("t_s",) + PAD_FIELDS + ORIENTATION_FIELDS} for r in rows
+        ]
+        self.detail, self.meta, self.loop = "", {k: meta.get(k) for k in HEADER_FIELDS}, False
+        self._at, self._tail = replay_schedule([r["t_s"] for r in self.rows])
+        return self
+
     @property
     def label(self) -> str:
         return f"replay {self.path.name}"

@@ -177,6 +177,25 @@ export interface ErrorMessage {
   message: string;
 }
 
+/** An exercise attempt: `running` (what it asks: `question` for identify), or `done`, judged
+ *  (its id in the history, passed, score 0–100, the metrics of docs/assessment.md). */
+export interface ExerciseMessage {
+  type: "exercise";
+  state: "running" | "done";
+  exercise: "find_view" | "identify";
+  mode: "practice" | "exam";
+  case: string;
+  target: string;
+  trainee: string;
+  hold_s: number;
+  question: string | null;
+  attempt?: number | null;
+  passed?: boolean | null;
+  score?: number | null;
+  answer?: string | null;
+  metrics?: Record<string, number | null>;
+}
+
 /** The text messages by their `type`. */
 export type ServerMessages = {
   hello: HelloMessage;
@@ -186,6 +205,7 @@ export type ServerMessages = {
   pong: PongMessage;
   case: CaseMessage;
   error: ErrorMessage;
+  exercise: ExerciseMessage;
 };
 export type ServerMessage = ServerMessages[keyof ServerMessages];
 
@@ -251,6 +271,32 @@ export interface RecordMessage {
   exercise?: string | null;
 }
 
+/** Start an attempt on the page's case at `target` (null: the page's target). */
+export interface ExerciseStartMessage {
+  type: "exercise_start";
+  exercise: "find_view" | "identify";
+  mode: "practice" | "exam";
+  trainee: string;
+  target: string | null;
+  hold_s?: number;
+}
+
+/** Exam: the trainee says she has the view; the attempt is judged now. */
+export interface ExerciseDeclareMessage {
+  type: "exercise_declare";
+}
+
+/** Identify: the click, in image pixels of the image shown. */
+export interface ExerciseAnswerMessage {
+  type: "exercise_answer";
+  col: number;
+  row: number;
+}
+
+export interface ExerciseStopMessage {
+  type: "exercise_stop";
+}
+
 export type PageMessage =
   | PingMessage
   | AckMessage
@@ -261,7 +307,11 @@ export type PageMessage =
   | OrientMessage
   | RecentreMessage
   | SetSourceMessage
-  | RecordMessage;
+  | RecordMessage
+  | ExerciseStartMessage
+  | ExerciseDeclareMessage
+  | ExerciseAnswerMessage
+  | ExerciseStopMessage;
 
 // --- HTTP answers ------------------------------------------------------------------------
 
@@ -357,4 +407,38 @@ export interface SerialPort {
 export interface PortsAnswer {
   ports: SerialPort[];
   recordings: string[];
+}
+
+/** GET /api/trainees */
+export interface TraineesAnswer {
+  trainees: TraineeSummary[];
+}
+
+export interface TraineeSummary {
+  name: string;
+  attempts: number;
+}
+
+/** GET /api/attempts (?trainee=&case=&exercise=): oldest first, without tracks. */
+export interface AttemptsAnswer {
+  attempts: AttemptSummary[];
+}
+
+export interface AttemptSummary {
+  id: number;
+  trainee: string;
+  case: string;
+  target: string;
+  exercise: "find_view" | "identify";
+  mode: "practice" | "exam";
+  started_at: number;
+  passed: boolean | null;
+  score: number | null;
+  metrics: Record<string, number | null>;
+}
+
+/** GET /api/attempts/{id}: the attempt with its pose track and events. */
+export interface AttemptDetail extends AttemptSummary {
+  track: Record<string, number | string | boolean>[];
+  events: Record<string, unknown>[];
 }

@@ -25,6 +25,7 @@ const KNOWN: Record<keyof ServerMessages, true> = {
   pong: true,
   case: true,
   error: true,
+  exercise: true,
 };
 
 export class Link {

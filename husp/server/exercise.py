@@ -1,0 +1,262 @@
+"""Exercises on the server: a page starts an attempt on its case and target, the frames it
+is shown feed the attempt (husp.assess.exercise.ExerciseRun), it ends by itself or on the
+trainee's declaration or answer, and the judged attempt is stored in the history
+(husp.assess.db) and sent back (docs/assessment.md §5). Also the history's HTTP routes and
+the replay of a stored attempt (`attempt:ID` as a pose source)."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+
+import numpy as np
+from aiohttp import web
+
+from husp.assess.db import History, HistoryError, check_trainee_name
+from husp.assess.exercise import ExerciseError, ExerciseRun
+from husp.server import shapes
+from husp.server.middleware import json_response
+
+log = logging.getLogger("husp.server.exercise")
+
+ATTEMPT = "attempt:"
+
+
+class ExerciseMessageError(ValueError):
+    """Raised as the page's MessageError (page.py maps it)."""
+
+
+def _history(hub) -> History:
+    return History(hub.history_path)
+
+
+async def in_history(hub, fn):
+    """fn(History) in a worker thread, on its own connection (sqlite3's are per thread)."""
+
+    def work():
+        with _history(hub) as h:
+            return fn(h)
+
+    return await asyncio.get_running_loop().run_in_executor(None, work)
+
+
+def _question(live, target) -> str:
+    """The structure an identify attempt asks for: the target's first required structure
+    in the image at the target, else the structure that covers most of that image."""
+    engine, case = live.engine, live.case
+    if case.labels is None:
+        raise ExerciseError("this case has no label volume: identify cannot be scored")
+    img = engine.render(target.pose)
+    h, w = img.pixels.shape
+    lab = engine.label_image(img.image_to_recording, w, h)
+    by_label = {s.label: s.name for s in case.structures if s.label is not None}
+    present = {by_label[int(v)] for v in np.unique(lab) if int(v) in by_label}
+    for name in target.required_structures:
+        if name in present:
+            return name
+    if not present:
+        raise ExerciseError(f"no structure in the image at target {target.id!r}")
+    counts = {by_label[int(v)]: int(np.sum(lab == v)) for v in np.unique(lab) if int(v) in by_label}
+    return max(sorted(counts), key=lambda n: counts[n])
+
+
+def structure_at(live, pose, col: float, row: float) -> str | None:
+    """The structure under pixel (col, row) of the image shown at `pose` (its label image)."""
+    engine, case = live.engine, live.case
+    img = engine.render(pose)
+    h, w = img.pixels.shape
+    c, r = int(round(col)), int(round(row))
+    if not (0 <= c < w and 0 <= r < h):
+        return None
+    lab = engine.label_image(img.image_to_recording, w, h)
+    v = int(lab[r, c])
+    return next((s.name for s in case.structures if s.label == v and v != 0), None)
+
+
+def _num(msg: dict, key: str, lo: float, hi: float) -> float:
+    v = msg.get(key)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not lo <= v <= hi:
+        raise ExerciseMessageError(f"'{key}' must be a number in [{lo}, {hi}]")
+    return float(v)
+
+
+async def on_exercise_start(page, msg: dict) -> None:
+    if page.case_id is None:
+        raise ExerciseMessageError("open a case before starting an exercise")
+    try:
+        trainee = check_trainee_name(msg.get("trainee"))
+    except HistoryError as e:
+        raise ExerciseMessageError(str(e)) from None
+    want = msg.get("target")
+    if want is not None and not isinstance(want, str):
+        raise ExerciseMessageError("'target' must be a target id or null")
+    live = await page.hub.library.open(page.case_id)
+    targets = {t.id: t for t in live.case.targets}
+    target = targets.get(want or page.target_id or "")
+    if target is None:
+        raise ExerciseMessageError(f"no target {msg.get('target')!r} in case {page.case_id!r}")
+    hold = _num(msg, "hold_s", 0.1, 60) if "hold_s" in msg else 2.0
+    question = None
+    loop = asyncio.get_running_loop()
+    try:
+        if msg.get("exercise") == "identify":
+            question = await loop.run_in_executor(None, _question, live, target)
+        run = ExerciseRun(
+            trainee, page.case_id, target.id, target.pose, msg.get("exercise"),
+            msg.get("mode"), hold, question,
+        )  # fmt: skip
+    except ExerciseError as e:
+        raise ExerciseMessageError(str(e)) from None
+    page.run = run
+    page.target_id = target.id
+    # the start pose, judged now: the attempt begins where the probe is, moving or not
+    pose = page.hub.slot.pose
+    _, state = await page.hub.render_frame(
+        page.case_id, pose, page.contours, page.encoding, target.id
+    )
+    feed(page, pose, state)
+    page.dirty = True
+    page.acked.set()
+    await page.send_json(shapes.exercise(run, "running"))
+
+
+def _running(page) -> ExerciseRun | None:
+    """The page's attempt, with at least the pose shown now in it (one declared before any
+    frame came is judged on that pose). None when none runs: a declaration or answer that
+    comes just after the attempt ended by itself (a key pressed as the hold completed) is
+    ignored, not an error."""
+    run = page.run
+    if run is not None and not run.rows:
+        pose = page.hub.slot.pose
+        run.feed(pose.t_src_ns, pose, None, None)
+    return run
+
+
+async def on_exercise_declare(page, msg: dict) -> None:
+    if (run := _running(page)) is None:
+        return
+    try:
+        run.declare(time.monotonic_ns())
+    except ExerciseError as e:
+        raise ExerciseMessageError(str(e)) from None
+    await finish(page)
+
+
+async def on_exercise_answer(page, msg: dict) -> None:
+    col, row = _num(msg, "col", -1e4, 1e4), _num(msg, "row", -1e4, 1e4)
+    if (run := _running(page)) is None:
+        return
+    if run.exercise != "identify":
+        raise ExerciseMessageError("only identify takes an answer")
+    pose = page.hub.slot.pose
+    live = page.hub.library.get(page.case_id)
+    loop = asyncio.get_running_loop()
+    name = await loop.run_in_executor(None, structure_at, live, pose, col, row)
+    run.answer_with(time.monotonic_ns(), name)
+    await finish(page)
+
+
+async def on_exercise_stop(page, msg: dict) -> None:
+    if (run := _running(page)) is None:
+        return
+    run.stop(time.monotonic_ns())
+    await finish(page)
+
+
+def feed(page, pose, target: dict | None) -> bool:
+    """A frame shown to the page while its exercise runs: True when that ended it."""
+    run = page.run
+    if run is None or target is None or target["id"] != run.target_id:
+        return False
+    return run.feed(pose.t_src_ns, pose, target["state"], not target["structures_missing"])
+
+
+async def tick(page) -> None:
+    """No new pose: a held practice view may be complete."""
+    if page.run is not None and page.run.tick(time.monotonic_ns()):
+        await finish(page)
+
+
+async def finish(page) -> None:
+    """Judge the page's attempt, store it, tell the page (the score and the attempt's id)."""
+    run, page.run = page.run, None
+    if run is None:
+        return
+    try:
+        attempt = run.result()
+    except ExerciseError as e:
+        await page.send_json(shapes.error(f"attempt not stored: {e}"))
+        return
+    try:
+        await in_history(page.hub, lambda h: h.add_attempt(attempt))
+    except HistoryError as e:
+        log.error("attempt not stored: %s", e)
+        await page.send_json(shapes.error(f"attempt not stored: {e}"))
+    await page.send_json(shapes.exercise(run, "done", attempt))
+
+
+HANDLERS = {
+    "exercise_start": on_exercise_start,
+    "exercise_declare": on_exercise_declare,
+    "exercise_answer": on_exercise_answer,
+    "exercise_stop": on_exercise_stop,
+}
+
+
+# --- the history over HTTP ----------------------------------------------------------------
+
+
+def _hub(request):
+    from husp.server.page import HUB
+
+    return request.app[HUB]
+
+
+async def _answer(request, fn):
+    try:
+        return await in_history(_hub(request), fn)
+    except HistoryError as e:
+        raise web.HTTPServiceUnavailable(text=str(e)) from None
+
+
+async def api_trainees(request: web.Request) -> web.Response:
+    rows = await _answer(request, lambda h: h.trainees())
+    return json_response(shapes.trainees(rows))
+
+
+async def api_attempts(request: web.Request) -> web.Response:
+    q = request.query
+    rows = await _answer(
+        request, lambda h: h.attempts(q.get("trainee"), q.get("case"), q.get("exercise"))
+    )
+    return json_response(shapes.attempts(rows))
+
+
+async def api_attempt(request: web.Request) -> web.Response:
+    try:
+        aid = int(request.match_info["id"])
+    except ValueError:
+        raise web.HTTPNotFound(text="no such attempt") from None
+    got = await _answer(request, lambda h: h.attempt(aid))
+    if got is None:
+        raise web.HTTPNotFound(text="no such attempt")
+    return json_response(got)
+
+
+def attempt_source(history_path, spec: str, slot):
+    """A pose source replaying a stored attempt once (`attempt:ID`), with its case and target
+    named, so the pages open them (Hub.open_replayed_case)."""
+    from husp.server.sources import ReplaySource
+
+    try:
+        aid = int(spec[len(ATTEMPT) :])
+    except ValueError:
+        raise ValueError(f"{spec!r}: an attempt is named by its number") from None
+    with History(history_path) as h:
+        got = h.attempt(aid)
+    if got is None:
+        raise ValueError(f"no attempt {aid} in the history")
+    return ReplaySource.of_rows(
+        slot, got["track"], f"attempt {aid}", {"case": got["case"], "target": got["target"]}
+    )
