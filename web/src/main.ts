@@ -19,6 +19,7 @@ import { StatusPanel } from "./panels/status";
 import { TargetPanel } from "./panels/target";
 import { TeachingPanel } from "./panels/teaching";
 import { CaseListPanel } from "./panels/caselist";
+import { ExercisePanel } from "./assess/exercise";
 import { HelpPanel } from "./panels/help";
 import { ConsolePanel, type Toggle } from "./panels/console";
 import { Layout } from "./layout";
@@ -291,7 +292,9 @@ function renderStatus(): void {
 function renderTarget(): void {
   const t = state.target;
   targetPanel.render(t, state.pose, state.showPath, state.words);
-  if (t) body3d?.setTarget(t.plane ?? null, t.state, state.pose ? (us.last?.meta.plane ?? null) : null, state.showPath);
+  // an exam shows no target plane in the body either
+  if (t)
+    body3d?.setTarget(state.exam ? null : (t.plane ?? null), t.state, state.pose ? (us.last?.meta.plane ?? null) : null, state.showPath);
 }
 
 function renderPose(p: Pose): void {
@@ -309,7 +312,10 @@ function renderPad(): void {
   pad.scene = {
     bounds: padMouse.bounds,
     probe: { x: outbox.pad?.[0] ?? p?.x_mm ?? 0, y: outbox.pad?.[1] ?? p?.y_mm ?? 0, yaw: p?.yaw_deg ?? 0 },
-    target: tinfo && tp ? { x: tp.x_mm, y: tp.y_mm, yaw: tp.yaw_deg ?? 0, state: t?.state ?? "far", tolDeg: tinfo.tolerance_deg } : null,
+    target:
+      !state.exam && tinfo && tp
+        ? { x: tp.x_mm, y: tp.y_mm, yaw: tp.yaw_deg ?? 0, state: t?.state ?? "far", tolDeg: tinfo.tolerance_deg }
+        : null,
     footprintMm: info.probe.width_mm,
     showPath: state.showPath,
     region: `${info.body_region}${info.side !== "none" ? " (" + info.side + ")" : ""}`,
@@ -345,17 +351,20 @@ function setFreeze(on: boolean): void {
   us.redrawOverlay();
 }
 function setContours(on: boolean): void {
+  if (state.exam) return; // no aids in an exam
   us.showContours = on;
   consolePanel.show("contours", on);
   sendOptions();
   us.redrawOverlay();
 }
 function setBox(on: boolean): void {
+  if (state.exam) return;
   us.showBox = on;
   consolePanel.show("box", on);
   us.redrawOverlay();
 }
 function setPath(on: boolean): void {
+  if (state.exam) return;
   state.showPath = on;
   consolePanel.show("path", on);
   renderTarget();
@@ -402,5 +411,28 @@ listenKeys((action: Action, shift: boolean) => {
 });
 
 listenPadDrag(byId("pad-host"), pad, padMouse, nudge);
+
+// --- exercises (src/assess/exercise.ts) -----------------------------------------------------
+let aidsBeforeExam = { box: true, path: true, contours: false };
+const exercise = new ExercisePanel({
+  send: (msg) => link.send(msg),
+  caseId: () => state.info?.id ?? null,
+  pixelAt: (e) => us.pixelAt(e),
+  imageHost: byId("us-host"),
+  setExam: (on) => {
+    if (on === state.exam) return;
+    if (on) aidsBeforeExam = { box: us.showBox, path: state.showPath, contours: us.showContours };
+    state.exam = false; // the aids' own setters run as usual, then exam locks them off
+    setBox(on ? false : aidsBeforeExam.box);
+    setPath(on ? false : aidsBeforeExam.path);
+    setContours(on ? false : aidsBeforeExam.contours);
+    state.exam = on;
+    document.body.classList.toggle("exam", on);
+    renderPad();
+    renderTarget();
+  },
+});
+byId("btn-exercise").onclick = () => exercise.toggle();
+link.on("exercise", (msg) => exercise.onMessage(msg));
 
 link.connect();

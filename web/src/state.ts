@@ -19,6 +19,8 @@ export interface AppState {
   tab: Tab;
   framesDrawn: number;
   lastMeta: FrameMeta | null;
+  /** an exam attempt runs: no footprint, box, badge or path */
+  exam: boolean;
 }
 
 export function initialState(): AppState {
@@ -35,6 +37,7 @@ export function initialState(): AppState {
     tab: "anatomy",
     framesDrawn: 0,
     lastMeta: null,
+    exam: false,
   };
 }
 

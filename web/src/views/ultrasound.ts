@@ -106,6 +106,18 @@ export class UltrasoundView {
     this.ctx.putImageData(this.imageData, 0, 0);
   }
 
+  /** The image pixel (col, row) under a pointer event, or null outside the image. */
+  pixelAt(e: MouseEvent): [number, number] | null {
+    const f = this.last;
+    if (!f) return null;
+    const box = this.host.getBoundingClientRect();
+    const r = this.imageRect();
+    const col = ((e.clientX - box.left - r.x) / r.w) * f.meta.width;
+    const row = ((e.clientY - box.top - r.y) / r.h) * f.meta.height;
+    if (col < 0 || row < 0 || col >= f.meta.width || row >= f.meta.height) return null;
+    return [col, row];
+  }
+
   /** Where the image sits inside the host, in CSS pixels (object-fit: contain). */
   private imageRect(): { x: number; y: number; w: number; h: number } {
     const hw = this.image.clientWidth || this.host.clientWidth; // the canvas leaves room for the scale

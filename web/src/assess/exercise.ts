@@ -1,0 +1,202 @@
+// The exercise panel (docs/assessment.md §5): who is training, which exercise and mode, the
+// attempt as it runs (what to do, the exam's "I have the view"), its score at the end, and
+// the trainee's history of attempts, each of which can be replayed in the app.
+
+import type { AttemptSummary, ExerciseMessage, PageMessage } from "../net/messages";
+import { h } from "../panels/dom";
+import "./exercise.css";
+
+export interface ExerciseHost {
+  send(msg: PageMessage): void;
+  /** the page's case and target, for the history's labels */
+  caseId(): string | null;
+  /** exam mode on or off: the page hides the footprint, the box, the badge and the path */
+  setExam(on: boolean): void;
+  /** image pixel (col, row) under a click on the ultrasound view, or null outside the image */
+  pixelAt(e: MouseEvent): [number, number] | null;
+  /** the ultrasound view's element, where identify's click is taken */
+  imageHost: HTMLElement;
+}
+
+const NAMES = { find_view: "Find the view", identify: "Identify" } as const;
+const TRAINEE_KEY = "husp.trainee";
+
+export class ExercisePanel {
+  readonly root: HTMLElement;
+  private trainee: HTMLInputElement;
+  private exercise: HTMLSelectElement;
+  private mode: HTMLSelectElement;
+  private start = h("button", "primary", "Start");
+  private declare = h("button", "primary hidden", "I have the view (V)");
+  private giveUp = h("button", "ghost hidden", "Give up");
+  private prompt = h("p", "exercise-prompt");
+  private result = h("div", "exercise-result");
+  private history = h("ol", "exercise-history");
+  private running: ExerciseMessage | null = null;
+
+  constructor(private host: ExerciseHost) {
+    this.trainee = h("input");
+    this.trainee.placeholder = "name or ID";
+    this.trainee.maxLength = 64;
+    this.trainee.value = localStorage.getItem(TRAINEE_KEY) ?? "";
+    this.trainee.dataset.testid = "trainee";
+    this.exercise = h("select");
+    for (const [v, t] of Object.entries(NAMES)) this.exercise.add(new Option(t, v));
+    this.exercise.dataset.testid = "exercise-kind";
+    this.mode = h("select");
+    this.mode.add(new Option("Practice (all aids)", "practice"));
+    this.mode.add(new Option("Exam (no aids)", "exam"));
+    this.mode.dataset.testid = "exercise-mode";
+    this.start.dataset.testid = "exercise-start";
+    this.declare.dataset.testid = "exercise-declare";
+    this.prompt.dataset.testid = "exercise-prompt";
+    this.result.dataset.testid = "exercise-result";
+    this.history.dataset.testid = "exercise-history";
+    this.root = h(
+      "section",
+      "exercise-panel hidden",
+      h("h3", null, "Exercise"),
+      h("label", null, "Trainee ", this.trainee),
+      h("div", "exercise-row", this.exercise, this.mode),
+      h("div", "exercise-row", this.start, this.declare, this.giveUp),
+      this.prompt,
+      this.result,
+      h("h4", null, "History"),
+      this.history,
+    );
+    this.root.dataset.testid = "exercise-panel";
+    document.body.append(this.root);
+    this.start.onclick = () => this.begin();
+    this.declare.onclick = () => this.host.send({ type: "exercise_declare" });
+    this.giveUp.onclick = () => this.host.send({ type: "exercise_stop" });
+    this.trainee.onchange = () => {
+      localStorage.setItem(TRAINEE_KEY, this.trainee.value.trim());
+      void this.refresh();
+    };
+    window.addEventListener("keydown", (e) => {
+      const t = e.target;
+      if (t instanceof HTMLInputElement || t instanceof HTMLTextAreaElement) return;
+      if ((e.key === "v" || e.key === "V") && this.running?.mode === "exam" && this.running.exercise === "find_view") {
+        e.preventDefault();
+        this.host.send({ type: "exercise_declare" });
+      }
+    });
+    host.imageHost.addEventListener("click", (e) => {
+      if (this.running?.exercise !== "identify") return;
+      const px = this.host.pixelAt(e);
+      if (px) this.host.send({ type: "exercise_answer", col: px[0], row: px[1] });
+    });
+  }
+
+  get isOpen(): boolean {
+    return !this.root.classList.contains("hidden");
+  }
+
+  toggle(): void {
+    this.root.classList.toggle("hidden");
+    if (this.isOpen) void this.refresh();
+  }
+
+  private begin(): void {
+    const trainee = this.trainee.value.trim();
+    if (!trainee) {
+      this.prompt.textContent = "Type your name or ID first.";
+      this.trainee.focus();
+      return;
+    }
+    if (!this.host.caseId()) {
+      this.prompt.textContent = "Choose a case first.";
+      return;
+    }
+    localStorage.setItem(TRAINEE_KEY, trainee);
+    this.start.blur(); // the keys move the probe again at once
+    this.host.send({
+      type: "exercise_start",
+      exercise: this.exercise.value as ExerciseMessage["exercise"],
+      mode: this.mode.value as ExerciseMessage["mode"],
+      trainee,
+      target: null,
+    });
+  }
+
+  /** The server's `exercise` message: the attempt started or was judged. */
+  onMessage(msg: ExerciseMessage): void {
+    const exam = msg.mode === "exam";
+    if (msg.state === "running") {
+      this.running = msg;
+      this.result.replaceChildren();
+      this.prompt.textContent =
+        msg.exercise === "identify"
+          ? `Click the ${msg.question} on the image.`
+          : exam
+            ? "Find the target's view without aids, then press V (or the button)."
+            : `Reach the target and hold it green for ${msg.hold_s} s.`;
+      this.host.setExam(exam);
+    } else {
+      this.running = null;
+      this.host.setExam(false);
+      this.prompt.textContent = "";
+      const lines = [
+        h("p", `exercise-score ${msg.passed ? "pass" : "fail"}`, `${msg.passed ? "Passed" : "Not passed"} — score ${msg.score ?? 0}`),
+      ];
+      const m = msg.metrics ?? {};
+      if (msg.exercise === "identify") {
+        lines.push(h("p", null, `Clicked: ${msg.answer ?? "no structure"} (asked: ${msg.question}); ${fmt(m.response_time_s, "s")}`));
+      } else {
+        lines.push(
+          h(
+            "p",
+            null,
+            `Time ${fmt(m.duration_s, "s")} · path ${fmt(m.path_length_mm, "mm")} · turned ${fmt(m.angular_path_deg, "°")} · corrections ${m.reversals ?? "–"}`,
+          ),
+        );
+      }
+      this.result.replaceChildren(...lines);
+      void this.refresh();
+    }
+    const busy = msg.state === "running";
+    this.start.classList.toggle("hidden", busy);
+    this.giveUp.classList.toggle("hidden", !busy);
+    this.declare.classList.toggle("hidden", !(busy && exam && msg.exercise === "find_view"));
+  }
+
+  /** The trainee's attempts, newest first, each with a replay button. */
+  async refresh(): Promise<void> {
+    const trainee = this.trainee.value.trim();
+    if (!trainee) {
+      this.history.replaceChildren(h("li", "muted", "No trainee chosen."));
+      return;
+    }
+    const res = await fetch(`/api/attempts?trainee=${encodeURIComponent(trainee)}`);
+    if (!res.ok) {
+      this.history.replaceChildren(h("li", "muted", `History unavailable: ${await res.text()}`));
+      return;
+    }
+    const { attempts } = (await res.json()) as { attempts: AttemptSummary[] };
+    if (!attempts.length) {
+      this.history.replaceChildren(h("li", "muted", "No attempts yet."));
+      return;
+    }
+    this.history.replaceChildren(
+      ...attempts
+        .slice()
+        .reverse()
+        .map((a) => {
+          const replay = h("button", "mini", "Replay");
+          replay.onclick = () => this.host.send({ type: "set_source", spec: `attempt:${a.id}` });
+          const li = h(
+            "li",
+            a.passed ? "pass" : "fail",
+            `#${a.id} ${a.case} · ${NAMES[a.exercise]} (${a.mode}) · ${a.passed ? "passed" : "not passed"} · ${a.score ?? 0} `,
+            replay,
+          );
+          li.dataset.attempt = String(a.id);
+          return li;
+        }),
+    );
+  }
+}
+
+function fmt(v: number | null | undefined, unit: string): string {
+  return v === null || v === undefined ? "–" : `${v.toFixed(1)} ${unit}`;
+}

@@ -1,0 +1,154 @@
+// Exercises in the real browser (issue 10, docs/assessment.md §5): the real server with no
+// hardware on a bundled case and a history file of its own; a find-the-view attempt driven by
+// scripted keys, an exam attempt declared with V, an identify attempt answered by clicking
+// the structure named, the scores shown; then a reload finds the attempts in the history and
+// one is replayed in the app.
+
+import { test, before, after } from "node:test";
+import assert from "node:assert/strict";
+import { mkdtempSync, rmSync } from "node:fs";
+import { tmpdir } from "node:os";
+import { join } from "node:path";
+import { launch } from "./browser.mjs";
+import { SHOTS, ensureCases, startServer, until } from "./helpers.mjs";
+
+let server;
+let browser;
+let page;
+let tmp;
+const logs = [];
+const CASE = "wrist-carpal-tunnel";
+
+before(async () => {
+  tmp = mkdtempSync(join(tmpdir(), "husp-assess-"));
+  server = await startServer({
+    probe: "none",
+    cases: ensureCases(),
+    logs,
+    args: ["--db", join(tmp, "history.sqlite"), "--recordings", join(tmp, "rec")],
+  });
+  browser = await launch({ width: 1280, height: 800 });
+  page = browser.page;
+  page.on("pageerror", (e) => logs.push(`pageerror: ${e.message}\n`));
+  await page.goto(`${server.base}/#case=${CASE}`);
+  await page.waitForFunction(() => window.husp.framesDrawn > 0 && window.husp.target, null, { timeout: 30000 });
+});
+
+after(async () => {
+  if (browser) await browser.close();
+  if (server) await server.stop();
+  if (tmp) rmSync(tmp, { recursive: true, force: true });
+  if (process.exitCode) console.log(logs.join(""));
+});
+
+const press = async (key, n) => {
+  for (let i = 0; i < n; i++) await page.keyboard.press(key);
+};
+
+/** Arrow presses (2 mm each) from the pose shown to the page's target. */
+async function slideToTarget() {
+  const { dx, dy } = await page.evaluate(() => {
+    const t = window.husp.info.targets.find((x) => x.id === window.husp.targetId);
+    return { dx: t.pose.x_mm - window.husp.pose.x_mm, dy: t.pose.y_mm - window.husp.pose.y_mm };
+  });
+  await press(dx > 0 ? "ArrowUp" : "ArrowDown", Math.round(Math.abs(dx) / 2));
+  await press(dy > 0 ? "ArrowRight" : "ArrowLeft", Math.round(Math.abs(dy) / 2));
+}
+
+async function start(kind, mode) {
+  await page.selectOption("[data-testid=exercise-kind]", kind);
+  await page.selectOption("[data-testid=exercise-mode]", mode);
+  await page.click("[data-testid=exercise-start]");
+  await page.waitForSelector("[data-testid=exercise-start].hidden", { state: "attached", timeout: 5000 });
+}
+
+const result = () => page.waitForSelector("[data-testid=exercise-result] .exercise-score", { timeout: 15000 }).then((e) => e.textContent());
+
+test("find the view with scripted keys: practice ends by itself once held, exam at V", async () => {
+  await page.click("[data-testid=btn-exercise]");
+  await page.fill("[data-testid=trainee]", "ana");
+  await page.keyboard.press("Tab"); // leave the field: the keys move the probe again
+  await press("ArrowUp", 8); // a start 16 mm off the target
+  await page.waitForFunction(() => window.husp.target?.state === "far", null, { timeout: 10000 });
+  await start("find_view", "practice");
+  assert.match(await page.textContent("[data-testid=exercise-prompt]"), /hold it green for 2 s/);
+  await page.screenshot({ path: join(SHOTS, "40-exercise-practice.png") });
+  await slideToTarget();
+  await page.waitForFunction(() => window.husp.target?.state === "at", null, { timeout: 10000 });
+  const text = await result(); // held 2 s: judged without another key
+  assert.match(text, /^Passed — score (\d+(\.\d)?)$/);
+  assert.ok(Number(text.split("score ")[1]) > 50);
+  await page.screenshot({ path: join(SHOTS, "41-exercise-score.png") });
+
+  // exam: no footprint, box, badge or path; V judges it where it stands
+  await press("ArrowUp", 8);
+  await start("find_view", "exam");
+  assert.ok(
+    await page.evaluate(() => document.body.classList.contains("exam") && !window.huspPad.scene.target),
+    "exam hides the footprint",
+  );
+  assert.ok(!(await page.evaluate(() => document.querySelector("#btn-box").classList.contains("on"))), "exam hides the box");
+  assert.equal(await page.$eval("#target-badge", (e) => getComputedStyle(e).visibility), "hidden");
+  await page.keyboard.press("b"); // the box cannot be brought back during an exam
+  assert.ok(!(await page.evaluate(() => document.querySelector("#btn-box").classList.contains("on"))));
+  await page.screenshot({ path: join(SHOTS, "42-exercise-exam.png") });
+  await slideToTarget();
+  await page.waitForFunction(() => window.husp.target?.state === "at", null, { timeout: 10000 });
+  await page.keyboard.press("v");
+  assert.match(await result(), /^Passed/);
+  assert.ok(
+    await page.evaluate(() => !document.body.classList.contains("exam") && document.querySelector("#btn-box").classList.contains("on")),
+    "the aids come back",
+  );
+});
+
+test("identify by clicking the structure named", async () => {
+  await page.keyboard.press("t"); // contours on, so the test can find where the structure is
+  await start("identify", "practice");
+  const prompt = await page.textContent("[data-testid=exercise-prompt]");
+  const name = prompt.match(/^Click the (.+) on the image\.$/)[1];
+  const meta = await until("contours", () =>
+    page.evaluate((n) => window.husp.lastMeta?.contours?.find((c) => c.name === n) && window.husp.lastMeta, name),
+  );
+  const [cx, cy] = await page.evaluate((n) => {
+    const m = window.husp.lastMeta;
+    const pts = m.contours.find((c) => c.name === n).polylines.flat();
+    const col = pts.reduce((s, p) => s + p[0], 0) / pts.length;
+    const row = pts.reduce((s, p) => s + p[1], 0) / pts.length;
+    const host = document.getElementById("us-host");
+    const img = host.querySelector("canvas.us-image");
+    const box = host.getBoundingClientRect();
+    const hw = img.clientWidth || host.clientWidth;
+    const hh = host.clientHeight;
+    const s = Math.min(hw / m.width, hh / m.height);
+    return [box.left + (hw - m.width * s) / 2 + (col + 0.5) * s, box.top + (hh - m.height * s) / 2 + (row + 0.5) * s];
+  }, name);
+  assert.ok(meta.width > 0);
+  await page.mouse.click(cx, cy);
+  const text = await result();
+  assert.match(text, /^Passed — score 100$/);
+  assert.match(await page.textContent("[data-testid=exercise-result]"), new RegExp(`Clicked: ${name}`));
+  await page.screenshot({ path: join(SHOTS, "43-exercise-identify.png") });
+});
+
+test("after a reload the attempts are in the history, and one replays in the app", async () => {
+  await page.reload();
+  await page.waitForFunction(() => window.husp.framesDrawn > 0, null, { timeout: 30000 });
+  await page.click("[data-testid=btn-exercise]");
+  assert.equal(await page.inputValue("[data-testid=trainee]"), "ana", "the trainee is remembered");
+  await page.waitForSelector("[data-testid=exercise-history] li[data-attempt]", { timeout: 10000 });
+  const items = await page.$$eval("[data-testid=exercise-history] li[data-attempt]", (li) => li.map((x) => x.textContent));
+  assert.equal(items.length, 3);
+  assert.match(items[0], /Identify \(practice\) · passed · 100/);
+  assert.match(items[2], /Find the view \(practice\) · passed/);
+  await page.screenshot({ path: join(SHOTS, "44-exercise-history.png") });
+  // replay the first attempt: the source becomes the replay, frames of its case come
+  const first = await page.$eval("[data-testid=exercise-history] li[data-attempt]:last-child", (li) => li.dataset.attempt);
+  const n = await page.evaluate(() => window.husp.framesDrawn);
+  await page.click(`[data-testid=exercise-history] li[data-attempt="${first}"] button`);
+  await until("the replay", async () => (await server.status()).label === `replay attempt ${first}`);
+  await page.waitForFunction((n) => window.husp.framesDrawn > n + 5 && window.husp.info?.id === "wrist-carpal-tunnel", n, {
+    timeout: 10000,
+  });
+  await page.screenshot({ path: join(SHOTS, "45-exercise-replay.png") });
+});
