@@ -16,6 +16,7 @@ COMMAND_MODULES = [
     "husp.cases.cli",
     "husp.probe.cli",
     "husp.phantom.cli",
+    "husp.assess.cli",
 ]
 
 

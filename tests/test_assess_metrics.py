@@ -8,9 +8,9 @@ import pytest
 
 from husp.assess import metrics as m
 from husp.assess.stats import auc
+from husp.assess.synthetic import concat, populations, reach
 from husp.assess.track import PoseTrack, TrackError
 from husp.cases.geometry import ProbePose
-from tests.synthetic_attempts import concat, populations, reach
 
 
 def line(n=101, rate=100.0, **cols):
@@ -241,7 +241,7 @@ LITERATURE = [
 
 
 def population_metrics(seed=10):
-    from tests.synthetic_attempts import HOLD_S, TARGET
+    from husp.assess.synthetic import HOLD_S, TARGET
 
     experts, novices = populations(20, seed)
     got = {}

@@ -1,5 +1,6 @@
-"""Seeded synthetic attempts for the assessment tests: a smooth minimum-jerk reach (an
-expert's) and a searching, overshooting one (a novice's), both ending on the target."""
+"""Seeded synthetic attempts (docs/assessment.md §2, `husp assess discriminate --synthetic`):
+a smooth minimum-jerk reach (an expert's) and a searching, overshooting one (a novice's),
+both ending on the target."""
 
 from __future__ import annotations
 
