@@ -38,6 +38,12 @@ def register(sub) -> None:
     groups(d, synthetic=True)
     d.set_defaults(func=_discriminate)
 
+    c = a.add_parser("course", help="a trainee's progress through a course file")
+    c.add_argument("course", help="the course file (TOML)")
+    c.add_argument("--trainee", required=True, help="the trainee's name or ID")
+    c.add_argument("--db", default=None, help="the history (default: the user's data folder)")
+    c.set_defaults(func=_course)
+
     e = a.add_parser("export", help="CSV per attempt and an HTML report for the instructor")
     e.add_argument("--db", default=None, help="the history (default: the user's data folder)")
     e.add_argument("--out", required=True, help="the folder to write")
@@ -157,4 +163,26 @@ def _export(args) -> int:
         print(f"husp assess export: {args.out}: {e.strerror or e}", file=sys.stderr)
         return 1
     print(f"wrote {written} attempts to {args.out} (open {Path(args.out) / 'report.html'})")
+    return 0
+
+
+def _course(args) -> int:
+    from husp.assess.course import MASTERY_RUN, CourseError, load_course
+    from husp.assess.db import History, HistoryError
+
+    try:
+        course = load_course(Path(args.course))
+        with History(args.db) as h:
+            attempts = h.attempts(trainee=args.trainee)
+    except (CourseError, HistoryError) as e:
+        print(f"husp assess course: {e}", file=sys.stderr)
+        return 1
+    print(f"{course.title} — {args.trainee} (mastered: passed {MASTERY_RUN} times in a row)")
+    for i, p in enumerate(course.progress(attempts), 1):
+        s = p["step"]
+        state = "mastered" if p["mastered"] else "open" if p["unlocked"] else "locked"
+        print(
+            f"{i}. {s.case} / {s.target}: {s.exercise} ({s.mode}) — {state}, "
+            f"{p['passed']} of {p['attempts']} attempts passed"
+        )
     return 0
