@@ -142,6 +142,18 @@ test("after a reload the attempts are in the history, and one replays in the app
   assert.match(items[0], /Identify \(practice\) · passed · 100/);
   assert.match(items[2], /Find the view \(practice\) · passed/);
   await page.screenshot({ path: join(SHOTS, "44-exercise-history.png") });
+  // the progress page: per case, exercise and mode, a curve per metric and the standing
+  await page.click("[data-testid=progress-open]");
+  await page.waitForSelector("[data-testid=progress] section[data-group]", { timeout: 10000 });
+  const groups = await page.$$eval("[data-testid=progress] section[data-group]", (s) =>
+    s.map((x) => ({ key: x.dataset.group, text: x.textContent, curves: [...x.querySelectorAll("svg")].map((v) => v.dataset.metric) })),
+  );
+  assert.equal(groups.length, 3);
+  const fv = groups.find((g) => g.key === `${CASE} · find the view (practice)`);
+  assert.deepEqual(fv.curves, ["score", "duration_s", "path_length_mm", "dimensionless_jerk"]);
+  assert.match(fv.text, /1 of 1 passed · not yet mastered/);
+  await page.screenshot({ path: join(SHOTS, "46-progress.png") });
+  await page.click("[data-testid=progress] form button");
   // replay the first attempt: the source becomes the replay, frames of its case come
   const first = await page.$eval("[data-testid=exercise-history] li[data-attempt]:last-child", (li) => li.dataset.attempt);
   const n = await page.evaluate(() => window.husp.framesDrawn);

@@ -5,6 +5,7 @@
 import type { AttemptSummary, ExerciseMessage, PageMessage } from "../net/messages";
 import { h } from "../panels/dom";
 import "./exercise.css";
+import { ProgressView } from "./progress";
 
 export interface ExerciseHost {
   send(msg: PageMessage): void;
@@ -33,6 +34,8 @@ export class ExercisePanel {
   private result = h("div", "exercise-result");
   private history = h("ol", "exercise-history");
   private running: ExerciseMessage | null = null;
+  private progress = new ProgressView();
+  private progressButton = h("button", "mini", "Progress");
 
   constructor(private host: ExerciseHost) {
     this.trainee = h("input");
@@ -61,12 +64,17 @@ export class ExercisePanel {
       h("div", "exercise-row", this.start, this.declare, this.giveUp),
       this.prompt,
       this.result,
-      h("h4", null, "History"),
+      h("h4", null, "History ", this.progressButton),
       this.history,
     );
     this.root.dataset.testid = "exercise-panel";
     document.body.append(this.root);
     this.start.onclick = () => this.begin();
+    this.progressButton.dataset.testid = "progress-open";
+    this.progressButton.onclick = () => {
+      const t = this.trainee.value.trim();
+      if (t) void this.progress.open(t);
+    };
     this.declare.onclick = () => this.host.send({ type: "exercise_declare" });
     this.giveUp.onclick = () => this.host.send({ type: "exercise_stop" });
     this.trainee.onchange = () => {
