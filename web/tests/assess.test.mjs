@@ -10,7 +10,7 @@ import { mkdtempSync, rmSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { launch } from "./browser.mjs";
-import { SHOTS, ensureCases, startServer, until } from "./helpers.mjs";
+import { SHOTS, contrastProblems, ensureCases, startServer, until } from "./helpers.mjs";
 
 let server;
 let browser;
@@ -79,6 +79,7 @@ test("find the view with scripted keys: practice ends by itself once held, exam 
   assert.match(text, /^Passed — score (\d+(\.\d)?)$/);
   assert.ok(Number(text.split("score ")[1]) > 50);
   await page.screenshot({ path: join(SHOTS, "41-exercise-score.png") });
+  assert.deepEqual(await contrastProblems(page, "[data-testid=exercise-panel]"), [], "the panel's text is readable (WCAG AA)");
 
   // exam: no footprint, box, badge or path; V judges it where it stands
   await press("ArrowUp", 8);
@@ -153,6 +154,7 @@ test("after a reload the attempts are in the history, and one replays in the app
   assert.deepEqual(fv.curves, ["score", "duration_s", "path_length_mm", "dimensionless_jerk"]);
   assert.match(fv.text, /1 of 1 passed · not yet mastered/);
   await page.screenshot({ path: join(SHOTS, "46-progress.png") });
+  assert.deepEqual(await contrastProblems(page, "[data-testid=progress]"), [], "the progress page's text is readable");
   await page.click("[data-testid=progress] form button");
   // replay the first attempt: the source becomes the replay, frames of its case come
   const first = await page.$eval("[data-testid=exercise-history] li[data-attempt]:last-child", (li) => li.dataset.attempt);
