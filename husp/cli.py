@@ -17,6 +17,7 @@ COMMAND_MODULES = [
     "husp.probe.cli",
     "husp.phantom.cli",
     "husp.capture.cli",
+    "husp.assess.cli",
 ]
 
 

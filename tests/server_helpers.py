@@ -31,6 +31,7 @@ async def running_server(
         probe,
         tmp_path / "recordings",
     )
+    hub.history_path = tmp_path / "history.sqlite"  # never the user's own history
     studio = Studio(cases) if authoring else None
     runner = web.AppRunner(make_app(hub, web_dir, studio=studio))
     await runner.setup()

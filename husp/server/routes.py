@@ -7,7 +7,7 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.cases.errors import CaseError
-from husp.server import author, shapes, source_spec
+from husp.server import author, exercise, shapes, source_spec
 from husp.server.hub import Hub
 from husp.server.middleware import json_response
 from husp.server.page import HUB, serve_page
@@ -136,6 +136,9 @@ ROUTES = [
     ("GET", "/api/author/frames/{n}", author.author_frame),
     ("GET", "/api/author/frames/{n}/contours", author.author_contours),
     ("GET", "/api/author/reslice", author.author_reslice),
+    ("GET", "/api/trainees", exercise.api_trainees),
+    ("GET", "/api/attempts", exercise.api_attempts),
+    ("GET", "/api/attempts/{id}", exercise.api_attempt),
     ("GET", "/{path:.*}", static_handler),
 ]
 
