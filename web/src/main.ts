@@ -22,6 +22,7 @@ import { CaseListPanel } from "./panels/caselist";
 import { HelpPanel } from "./panels/help";
 import { ConsolePanel, type Toggle } from "./panels/console";
 import { Layout } from "./layout";
+import { MeasureSession } from "./measure/session";
 import { initialState, usable } from "./state";
 
 const query = new URLSearchParams(location.search);
@@ -47,6 +48,7 @@ declare global {
     huspPad: PadView;
     huspMouse: PadMouse;
     huspFit: () => void;
+    huspMeasure: MeasureSession;
   }
 }
 window.husp = state; // for the browser tests and the curious
@@ -330,8 +332,25 @@ const TOGGLES: Record<Toggle, () => void> = {
 function setFreeze(on: boolean): void {
   us.frozen = on;
   consolePanel.show("freeze", on);
+  measure.setFrozen(on, us.last?.meta ?? null);
   us.redrawOverlay();
 }
+// measurements on the frozen image; the body marker names the case's region and side
+const measure = new MeasureSession(
+  {
+    overlay: us.overlay,
+    host: byId("us-host"),
+    imageRect: () => us.imageRect(),
+    imageSize: () => (us.last ? [us.last.meta.width, us.last.meta.height] : null),
+    redraw: () => us.redrawOverlay(),
+  },
+  () => {
+    if (us.last) setFreeze(true);
+  },
+  () => (state.info ? { region: state.info.body_region, side: state.info.side } : null),
+);
+us.decorate = (c, r) => measure.draw(c, r);
+window.huspMeasure = measure; // the browser tests read the readouts
 function setContours(on: boolean): void {
   us.showContours = on;
   consolePanel.show("contours", on);
@@ -385,6 +404,12 @@ listenKeys((action: Action, shift: boolean) => {
     path: TOGGLES.path,
     cases: () => caseList.open(),
     help: () => help.open(),
+    caliper: () => measure.useTool("caliper"),
+    ellipse: () => measure.useTool("ellipse"),
+    trace: () => measure.useTool("trace"),
+    note: () => measure.useTool("text"),
+    "mark-delete": () => measure.deleteOne(),
+    "mark-clear": () => measure.clear(),
   };
   acts[action]();
 });

@@ -21,6 +21,12 @@ export type Action =
   | "box"
   | "path"
   | "cases"
+  | "caliper"
+  | "ellipse"
+  | "trace"
+  | "note"
+  | "mark-delete"
+  | "mark-clear"
   | "help";
 
 /** A piece of help text: words, a key cap, bold words, or a span the page fills in later. */
@@ -109,6 +115,35 @@ export const KEYMAP: KeyRow[] = [
       ["t", "contours"],
       ["b", "box"],
       ["p", "path"],
+    ],
+  },
+  {
+    label: [k("M"), " ", k("O"), " ", k("V"), " ", k("N")],
+    help: [
+      "measure on the frozen image (freezes it): ",
+      k("M"),
+      " caliper (click both ends), ",
+      k("O"),
+      " ellipse (both ends of one axis, then the other axis' width), ",
+      k("V"),
+      " freehand trace (drag round, release closes it), ",
+      k("N"),
+      " text note; drag a + to move it; the same key again puts the tool down",
+    ],
+    keys: [
+      ["m", "caliper"],
+      ["o", "ellipse"],
+      ["v", "trace"],
+      ["n", "note"],
+    ],
+  },
+  {
+    label: [k("Del"), " / ", k("X")],
+    help: ["delete the last placed or moved measurement (or the one being placed) / clear them all; unfreezing clears them too"],
+    keys: [
+      ["delete", "mark-delete"],
+      ["backspace", "mark-delete"],
+      ["x", "mark-clear"],
     ],
   },
   { label: [k("L")], help: ["case list"], keys: [["l", "cases"]] },

@@ -26,6 +26,8 @@ export class UltrasoundView {
   /** a message over the image while no live pose comes (probe disconnected) */
   offline = "";
   last: Frame | null = null;
+  /** drawn last over the image (the measurements on a frozen image: measure/session.ts) */
+  decorate: ((c: CanvasRenderingContext2D, r: { x: number; y: number; w: number; h: number }) => void) | null = null;
   private grey: Uint8Array | null = null;
 
   constructor(private host: HTMLElement) {
@@ -107,7 +109,7 @@ export class UltrasoundView {
   }
 
   /** Where the image sits inside the host, in CSS pixels (object-fit: contain). */
-  private imageRect(): { x: number; y: number; w: number; h: number } {
+  imageRect(): { x: number; y: number; w: number; h: number } {
     const hw = this.image.clientWidth || this.host.clientWidth; // the canvas leaves room for the scale
     const hh = this.host.clientHeight;
     const iw = this.image.width || 1;
@@ -150,6 +152,7 @@ export class UltrasoundView {
       c.textAlign = "right";
       c.fillText("FROZEN", r.x + r.w - 10, r.y + r.h - 10);
     }
+    this.decorate?.(c, r);
   }
 
   private drawDepthScale(c: CanvasRenderingContext2D, r: { x: number; y: number; w: number; h: number }, depthMm: number): void {
