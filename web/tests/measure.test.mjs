@@ -8,7 +8,7 @@ import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
 import { join } from "node:path";
 import { launch } from "./browser.mjs";
-import { SHOTS, ensureCases, startServer } from "./helpers.mjs";
+import { SHOTS, contrastProblems, ensureCases, startServer } from "./helpers.mjs";
 
 const CASE = "wrist-carpal-tunnel";
 const WANT = "median nerve"; // the standard measurement at the tunnel inlet
@@ -70,6 +70,8 @@ const number = (line, tag) => Number(line.match(new RegExp(`${tag} ([0-9.]+)`))[
 test("a caliper across a structure reads its size within 0.3 mm; its ends drag", async () => {
   await page.keyboard.press("m"); // the caliper: freezes the image
   assert.equal(await page.evaluate(() => document.getElementById("btn-freeze").classList.contains("on")), true, "M froze the image");
+  assert.ok(await page.locator("[data-testid=measure-bar]").isVisible(), "the tools show while frozen");
+  assert.match(await page.locator("#measure-hint").innerText(), /click one end/);
   const s = await structure();
   const truth = s.ends.length && Math.hypot(s.ends[0][0] - s.ends[1][0], s.ends[0][1] - s.ends[1][1]) * s.spacing[0];
   assert.ok(truth > 1, `the ${s.name} is ${truth} mm across: too small to measure`);
@@ -150,6 +152,7 @@ test("an ellipse reads π·a·b of its axes; a note goes on the image; shots of 
   await page.keyboard.press("b");
   await page.locator("#us-host").screenshot({ path: join(SHOTS, "measure-frozen.png") });
   await page.screenshot({ path: join(SHOTS, "measure-page.png") });
+  assert.deepEqual(await contrastProblems(page, ".us-panel"), [], "the tools and their hint meet WCAG AA");
   await page.keyboard.press("t");
   await page.keyboard.press("b");
 });
@@ -167,6 +170,7 @@ test("X clears, unfreezing clears, the keys are in the help", async () => {
   await page.keyboard.press("f"); // live again
   assert.equal(await page.evaluate(() => window.huspMeasure.frame), null);
   assert.deepEqual(await readouts(), [], "unfreezing cleared them");
+  assert.ok(!(await page.locator("[data-testid=measure-bar]").isVisible()), "live: the path steps are back in the tools' place");
   assert.equal(
     await page.evaluate(() => document.getElementById("us-host").classList.contains("measuring")),
     false,

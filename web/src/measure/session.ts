@@ -9,6 +9,14 @@ import { Marks, type Tool } from "./marks";
 import { MeasurePointer, type MeasureSurface } from "./pointer";
 
 const TOOLS: Tool[] = ["caliper", "ellipse", "trace", "text"];
+/** What to do next with each tool (the line under the buttons). */
+const HINTS: Record<Tool | "none", string> = {
+  none: "Frozen: choose a tool (M caliper, O ellipse, V trace, N note) · drag a + to move it · F goes live and clears",
+  caliper: "Caliper: click one end, then the other",
+  ellipse: "Ellipse: click both ends of one axis, then how far the other axis reaches",
+  trace: "Trace: press and drag round the structure; releasing closes it",
+  text: "Text: click where the note goes, type, Enter",
+};
 
 export class MeasureSession {
   readonly marks = new Marks();
@@ -32,8 +40,10 @@ export class MeasureSession {
   /** The image froze (on the frame `meta`) or went live again: live clears the marks. */
   setFrozen(on: boolean, meta: FrameMeta | null): void {
     this.frozen = on;
+    this.surface.host.closest(".us-panel")?.classList.toggle("frozen", on);
     this.meta = on ? meta : null;
     if (meta && on) this.marks.spacing = [meta.spacing_mm[0], meta.spacing_mm[1]];
+    if (on) byId("measure-hint").textContent = HINTS[this.marks.tool ?? "none"];
     if (!on) {
       this.marks.clear();
       this.useTool(null);
@@ -52,6 +62,7 @@ export class MeasureSession {
     const next = t === this.marks.tool ? null : t;
     this.marks.setTool(next);
     for (const [k, b] of this.buttons) b.classList.toggle("on", k === next);
+    byId("measure-hint").textContent = HINTS[next ?? "none"];
     this.pointer.setActive(next !== null || this.marks.marks.length > 0);
     this.surface.redraw();
   }
