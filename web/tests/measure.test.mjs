@@ -157,6 +157,31 @@ test("an ellipse reads π·a·b of its axes; a note goes on the image; shots of 
   await page.keyboard.press("b");
 });
 
+test("a stroke with no area, an empty note and Esc in a note add nothing and lose nothing", async () => {
+  const before = await page.evaluate(() => JSON.stringify(window.huspMeasure.marks.marks));
+  const lines = await readouts();
+  assert.ok(lines.length > 0, "the marks of the test before are there");
+  // below the nerve, away from every mark's + (a press there would move it)
+  const [c1, c2] = (await toClient((await structure()).ends)).map(([x, y]) => [x, y + 120]);
+  await page.keyboard.press("v");
+  await page.mouse.click(c1[0], c1[1]); // a click: no area
+  await page.mouse.move(c1[0], c1[1]);
+  await page.mouse.down();
+  await page.mouse.move(c2[0], c2[1], { steps: 8 }); // a straight line: no area
+  await page.mouse.up();
+  await page.keyboard.press("n");
+  await page.mouse.click(c1[0], c1[1] + 30);
+  await page.locator("[data-testid=measure-note]").fill("   ");
+  await page.locator("[data-testid=measure-note]").press("Enter");
+  await page.mouse.click(c2[0], c2[1] + 30);
+  await page.locator("[data-testid=measure-note]").fill("dropped");
+  await page.locator("[data-testid=measure-note]").press("Escape");
+  assert.equal(await page.locator("[data-testid=measure-note]").count(), 0, "the field is gone");
+  assert.equal(await page.evaluate(() => JSON.stringify(window.huspMeasure.marks.marks)), before, "nothing added, moved or lost");
+  assert.deepEqual(await readouts(), lines);
+  await page.keyboard.press("n");
+});
+
 test("X clears, unfreezing clears, the keys are in the help", async () => {
   await page.keyboard.press("m");
   const [c1, c2] = await toClient((await structure()).ends);

@@ -9,6 +9,7 @@ import {
   ellipseCircumference,
   perimeterMm,
   polygonAreaMm2,
+  shoelaceArea,
   type Px,
   type Spacing,
 } from "./geometry";
@@ -26,6 +27,9 @@ export type Mark =
 const CLICKS: Record<"caliper" | "ellipse", number> = { caliper: 2, ellipse: 3 };
 /** A trace closes with at least this many points (a polygon with an area). */
 const TRACE_MIN_POINTS = 3;
+/** A trace thinner than this on average (area / length, image px) is a line, not an outline:
+ *  a straight stroke's polygon has an area of rounding only. */
+const TRACE_MIN_WIDTH_PX = 0.5;
 
 export class Marks {
   marks: Mark[] = [];
@@ -63,7 +67,7 @@ export class Marks {
   traceEnd(): boolean {
     const pts = this.draft;
     this.draft = [];
-    if (pts.length < TRACE_MIN_POINTS || polygonAreaMm2(pts, this.spacing) === 0) return false;
+    if (pts.length < TRACE_MIN_POINTS || shoelaceArea(pts) < TRACE_MIN_WIDTH_PX * perimeterMm(pts, [1, 1])) return false;
     this.add({ kind: "trace", pts });
     return true;
   }
