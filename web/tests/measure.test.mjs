@@ -203,6 +203,7 @@ test("X clears, unfreezing clears, the keys are in the help", async () => {
   );
   await page.keyboard.press("?");
   const help = await page.locator("[data-testid=help-keys]").innerText();
+  await page.locator("#help-dialog").screenshot({ path: join(SHOTS, "measure-help.png") });
   for (const w of ["caliper", "ellipse", "freehand trace", "text note", "clear them all"]) assert.ok(help.includes(w), `help lists ${w}`);
   assert.ok(!logs.some((l) => l.startsWith("pageerror")), logs.join(""));
 });

@@ -139,7 +139,9 @@ export const KEYMAP: KeyRow[] = [
   },
   {
     label: [k("Del"), " / ", k("X")],
-    help: ["delete the last placed or moved measurement (or the one being placed) / clear them all; unfreezing clears them too"],
+    help: [
+      "delete (Del or Backspace) the last placed or moved measurement, or the point being placed / clear them all; unfreezing clears them too",
+    ],
     keys: [
       ["delete", "mark-delete"],
       ["backspace", "mark-delete"],
