@@ -95,7 +95,7 @@ test("find the view with scripted keys: practice ends by itself once held, exam 
   await page.screenshot({ path: join(SHOTS, "42-exercise-exam.png") });
   await slideToTarget();
   await page.waitForFunction(() => window.husp.target?.state === "at", null, { timeout: 10000 });
-  await page.keyboard.press("v");
+  await page.keyboard.press("Enter");
   assert.match(await result(), /^Passed/);
   assert.ok(
     await page.evaluate(() => !document.body.classList.contains("exam") && document.querySelector("#btn-box").classList.contains("on")),

@@ -28,7 +28,7 @@ export class ExercisePanel {
   private exercise: HTMLSelectElement;
   private mode: HTMLSelectElement;
   private start = h("button", "primary", "Start");
-  private declare = h("button", "primary hidden", "I have the view (V)");
+  private declare = h("button", "primary hidden", "I have the view (Enter)");
   private giveUp = h("button", "ghost hidden", "Give up");
   private prompt = h("p", "exercise-prompt");
   private result = h("div", "exercise-result");
@@ -84,7 +84,9 @@ export class ExercisePanel {
     window.addEventListener("keydown", (e) => {
       const t = e.target;
       if (t instanceof HTMLInputElement || t instanceof HTMLTextAreaElement) return;
-      if ((e.key === "v" || e.key === "V") && this.running?.mode === "exam" && this.running.exercise === "find_view") {
+      // Enter, not a letter: the letters move the probe, switch aids or pick a measuring tool;
+      // preventDefault also keeps a focused button from taking the Enter as its click
+      if (e.key === "Enter" && this.running?.mode === "exam" && this.running.exercise === "find_view") {
         e.preventDefault();
         this.host.send({ type: "exercise_declare" });
       }
@@ -137,7 +139,7 @@ export class ExercisePanel {
         msg.exercise === "identify"
           ? `Click the ${msg.question} on the image.`
           : exam
-            ? "Find the target's view without aids, then press V (or the button)."
+            ? "Find the target's view without aids, then press Enter (or the button)."
             : `Reach the target and hold it green for ${msg.hold_s} s.`;
       this.host.setExam(exam);
     } else {
