@@ -1,8 +1,10 @@
-# Drivers: I2C bus interface, Linux i2c-dev backend, MPU-9150/AK8975 driver and emulator,
+# Drivers: I2C bus interface, Linux i2c-dev backend, MPU-9150/9250 (AK8975/AK8963) driver and
+# emulator,
 # motion-stream reader. Static library husp_drivers (linked by huspd, huspcal, tests).
 set(HUSP_DRIVER_SOURCES
   husp_status.c
   husp_i2c.c
+  husp_imu_part.c
   husp_mpu9150.c
   husp_mpu9150_emu.c
   husp_motion_stream.c)
@@ -13,10 +15,14 @@ add_library(husp_drivers STATIC ${HUSP_DRIVER_SOURCES})
 target_include_directories(husp_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(husp_drivers PUBLIC husp_imu m)
 
-foreach(t test_emulator test_driver test_motion_stream test_end_to_end)
+foreach(t test_emulator test_driver test_motion_stream test_end_to_end test_mpu9250)
   add_executable(${t} tests/${t}.c)
   target_link_libraries(${t} husp_drivers)
   add_test(NAME drivers_${t} COMMAND ${t})
+endforeach()
+# The driver suite once more on each newer part's emulator (same driver, same faults).
+foreach(p mpu9250 mpu9255)
+  add_test(NAME drivers_test_driver_${p} COMMAND test_driver ${p})
 endforeach()
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_executable(test_i2c_linux tests/test_i2c_linux.c)

@@ -1,4 +1,4 @@
-/* MPU-9150 driver. Init sequence after the datasheet / register map and the Linux
+/* MPU-9150 family driver. Init sequence after the datasheet / register map and the Linux
  * inv_mpu6050 driver: H_RESET, wait 100 ms, clear SLEEP and select the PLL on gyro X, set
  * DLPF, rate divider and ranges, then reach the AK8975 through the bypass (I2C_MST_EN
  * clear, BYPASS_EN set) and read its fuse-ROM sensitivity adjustment. */
@@ -20,6 +20,7 @@ void husp_mpu9150_default_config(HuspMpu9150Config *cfg)
     static const float mount_180x[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
     memset(cfg, 0, sizeof *cfg);
     cfg->address = HUSP_MPU_ADDR;
+    cfg->part = HUSP_PART_AUTO;
     husp_imu_settings_default(&cfg->imu);
     cfg->use_mag = true;
     memcpy(cfg->mount, mount_180x, sizeof mount_180x);
@@ -111,8 +112,9 @@ static HuspStatus mag_probe(HuspMpu9150 *dev)
     if (st2 != HUSP_OK) return st2;
     for (int i = 0; i < 3; i++) {
         dev->asa[i] = asa[i];
-        /* Hadj = H * ((ASA - 128) * 0.5 / 128 + 1) = H * (ASA + 128) / 256 (datasheet 8.3.11) */
-        dev->mag_scale[i] = HUSP_AK_UT_PER_LSB * ((float)asa[i] + 128.0f) / 256.0f;
+        /* Hadj = H * ((ASA - 128) * 0.5 / 128 + 1) = H * (ASA + 128) / 256 (AK8975 8.3.11,
+         * AK8963 8.3.11: the same formula) */
+        dev->mag_scale[i] = dev->info->mag_ut_per_lsb * ((float)asa[i] + 128.0f) / 256.0f;
     }
     dev->mag_present = true;
     dev->mag_state = HUSP_MAG_IDLE;
@@ -131,20 +133,25 @@ static HuspStatus configure(HuspMpu9150 *dev, uint32_t wake_delay_us)
         {HUSP_MPU_SMPLRT_DIV, c->imu.smplrt_div},
         {HUSP_MPU_GYRO_CONFIG, (uint8_t)(c->imu.gyro_fs << 3)},
         {HUSP_MPU_ACCEL_CONFIG, (uint8_t)(c->imu.accel_fs << 3)},
+        /* MPU-9250: the accelerometer's own DLPF (A_DLPF_CFG 1..6 = 218/99/45/21/10/5 Hz,
+         * FCHOICE_B 0), the same index as the gyro's; skipped on the MPU-9150 below. */
+        {HUSP_MPU_ACCEL_CONFIG2, c->imu.dlpf_cfg},
         {HUSP_MPU_INT_ENABLE, HUSP_MPU_BIT_DATA_RDY_EN},
         {HUSP_MPU_USER_CTRL, 0x00},                        /* I2C_MST_EN clear */
         {HUSP_MPU_INT_PIN_CFG, c->use_mag ? HUSP_MPU_BIT_BYPASS_EN : 0x00},
     };
     HuspStatus st;
     for (size_t i = 0; i < sizeof seq / sizeof seq[0]; i++) {
+        if (seq[i][0] == HUSP_MPU_ACCEL_CONFIG2 && !dev->info->has_accel_config2) continue;
         if ((st = mpu_write(dev, seq[i][0], seq[i][1])) != HUSP_OK) return st;
         if (i == 0) wait_us(dev, wake_delay_us);
     }
     /* Read back: a chip that does not take writes is as bad as a missing one. */
-    uint8_t rb[4];
-    if ((st = mpu_read(dev, HUSP_MPU_SMPLRT_DIV, rb, 4)) != HUSP_OK) return st;
+    uint8_t rb[5];
+    size_t nrb = dev->info->has_accel_config2 ? 5 : 4;
+    if ((st = mpu_read(dev, HUSP_MPU_SMPLRT_DIV, rb, nrb)) != HUSP_OK) return st;
     if (rb[0] != c->imu.smplrt_div || rb[1] != c->imu.dlpf_cfg || rb[2] != (uint8_t)(c->imu.gyro_fs << 3) ||
-        rb[3] != (uint8_t)(c->imu.accel_fs << 3))
+        rb[3] != (uint8_t)(c->imu.accel_fs << 3) || (nrb == 5 && (rb[4] & 0x0F) != c->imu.dlpf_cfg))
         return HUSP_EIO;
     dev->stuck_count = dev->mag_stuck_count = 0;
     if (c->use_mag) {
@@ -160,7 +167,7 @@ static HuspStatus configure(HuspMpu9150 *dev, uint32_t wake_delay_us)
 
 HuspStatus husp_mpu9150_reconfigure(HuspMpu9150 *dev)
 {
-    if (!dev || !dev->bus.transfer) return HUSP_ENOTREADY;
+    if (!dev || !dev->bus.transfer || !dev->info) return HUSP_ENOTREADY; /* not identified */
     dev->reconfigures++;
     HuspStatus st = configure(dev, 0);
     /* A missing magnetometer does not stop the IMU part. */
@@ -183,11 +190,16 @@ HuspStatus husp_mpu9150_init(HuspMpu9150 *dev, const HuspI2cBus *bus, const Husp
     dev->acc_scale = HUSP_STANDARD_GRAVITY / husp_imu_accel_lsb_per_g(&c->imu);
     dev->gyr_scale = DEG_TO_RAD / husp_imu_gyro_lsb_per_dps(&c->imu);
 
+    if (c->part != HUSP_PART_AUTO && !husp_imu_part_info(c->part)) return HUSP_EINVAL;
+
     uint8_t who = 0;
     HuspStatus st = mpu_read(dev, HUSP_MPU_WHO_AM_I, &who, 1);
     if (st == HUSP_ENACK) return dev->last_status = HUSP_ENODEV;
     if (st != HUSP_OK) return dev->last_status = st;
-    if (who != HUSP_MPU_WHO_AM_I_VALUE) return dev->last_status = HUSP_EWHOAMI;
+    dev->who_am_i = who;
+    dev->info = husp_imu_part_by_who_am_i(who);
+    if (!dev->info || (c->part != HUSP_PART_AUTO && dev->info->part != c->part))
+        return dev->last_status = HUSP_EWHOAMI;
 
     if ((st = mpu_write(dev, HUSP_MPU_PWR_MGMT_1, HUSP_MPU_BIT_H_RESET)) != HUSP_OK)
         return dev->last_status = st;
@@ -222,7 +234,7 @@ static HuspStatus mag_step(HuspMpu9150 *dev, HuspMpu9150Sample *s)
         uint8_t d[7]; /* HXL..HZH, ST2: reading ST2 ends the read and releases the data */
         if ((st = ak_read(dev, HUSP_AK_HXL, d, 7)) != HUSP_OK) goto bus_fault;
         HuspStatus result = HUSP_OK;
-        if (d[6] & HUSP_AK_BIT_DERR)
+        if (d[6] & dev->info->mag_derr_mask)
             result = HUSP_EMAG_DERR;
         else if (d[6] & HUSP_AK_BIT_HOFL)
             result = HUSP_EMAG_OVERFLOW;
@@ -235,11 +247,16 @@ static HuspStatus mag_step(HuspMpu9150 *dev, HuspMpu9150Sample *s)
                 result = HUSP_EMAG_STUCK;
             } else {
                 float ak[3], c[3];
+                /* AK8963: ST2.BITM says this sample's width; a 14-bit one (the chip lost
+                 * CNTL1.BIT) is 4 x coarser, not wrong. */
+                float width = (dev->info->mag == HUSP_MAG_AK8963 && !(d[6] & HUSP_AK8963_BIT_BITM))
+                                  ? 4.0f
+                                  : 1.0f;
                 for (int i = 0; i < 3; i++) {
                     s->raw_mag[i] = raw[i];
-                    ak[i] = (float)raw[i] * dev->mag_scale[i];
+                    ak[i] = (float)raw[i] * dev->mag_scale[i] * width;
                 }
-                /* AK8975 -> MPU chip axes: x_c = y_ak, y_c = x_ak, z_c = -z_ak (inv_mpu_magn.c) */
+                /* AK8975/AK8963 -> MPU chip axes: x_c = y_ak, y_c = x_ak, z_c = -z_ak (inv_mpu_magn.c) */
                 c[0] = ak[1];
                 c[1] = ak[0];
                 c[2] = -ak[2];
@@ -251,7 +268,7 @@ static HuspStatus mag_step(HuspMpu9150 *dev, HuspMpu9150Sample *s)
         if (result != HUSP_OK) dev->mag_dropped++;
         dev->mag_state = HUSP_MAG_IDLE;
         /* fall through to trigger the next measurement now, so it is ready next read */
-        HuspStatus tr = ak_write(dev, HUSP_AK_CNTL, HUSP_AK_MODE_SINGLE);
+        HuspStatus tr = ak_write(dev, HUSP_AK_CNTL, (uint8_t)(HUSP_AK_MODE_SINGLE | dev->info->mag_cntl_bits));
         if (tr == HUSP_OK) {
             dev->mag_state = HUSP_MAG_WAIT;
             dev->mag_polls = 0;
@@ -259,7 +276,7 @@ static HuspStatus mag_step(HuspMpu9150 *dev, HuspMpu9150Sample *s)
         return result != HUSP_OK ? result : tr;
     }
     /* IDLE: trigger a single measurement. */
-    if ((st = ak_write(dev, HUSP_AK_CNTL, HUSP_AK_MODE_SINGLE)) != HUSP_OK) goto bus_fault;
+    if ((st = ak_write(dev, HUSP_AK_CNTL, (uint8_t)(HUSP_AK_MODE_SINGLE | dev->info->mag_cntl_bits))) != HUSP_OK) goto bus_fault;
     dev->mag_state = HUSP_MAG_WAIT;
     dev->mag_polls = 0;
     return HUSP_OK;
@@ -326,7 +343,7 @@ HuspStatus husp_mpu9150_read(HuspMpu9150 *dev, HuspMpu9150Sample *s)
     }
     mount_apply(dev->cfg.mount, ac, s->acc);
     mount_apply(dev->cfg.mount, gc, s->gyr);
-    s->temp_c = (float)raw[3] / HUSP_MPU_TEMP_LSB_PER_C + HUSP_MPU_TEMP_OFFSET_C;
+    s->temp_c = (float)raw[3] / dev->info->temp_lsb_per_c + dev->info->temp_offset_c;
     s->imu_valid = true;
     if (dev->cfg.stuck_limit && dev->stuck_count + 1u >= dev->cfg.stuck_limit) {
         imu_status = HUSP_ESTUCK;

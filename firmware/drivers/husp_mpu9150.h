@@ -1,5 +1,7 @@
-/* MPU-9150 driver (accelerometer, gyroscope, temperature, and the AK8975 magnetometer
- * through the MPU's I2C bypass), over any HuspI2cBus.
+/* MPU-9150 / MPU-9250 / MPU-9255 driver (accelerometer, gyroscope, temperature, and the
+ * AK8975 or AK8963 magnetometer through the MPU's I2C bypass), over any HuspI2cBus. One
+ * driver for the family: the parts differ only in what husp_imu_part.h describes, and
+ * init identifies the part by WHO_AM_I (cfg.part names the one expected, or AUTO).
  *
  * Use:
  *     HuspMpu9150Config cfg; husp_mpu9150_default_config(&cfg);
@@ -24,14 +26,17 @@
 #include <stdint.h>
 
 #include "drivers/husp_i2c.h"
+#include "drivers/husp_imu_part.h"
 #include "drivers/husp_status.h"
 #include "imu/husp_imu_settings.h"
 
 typedef struct HuspMpu9150Config {
     uint8_t address;      /* 0x68 (AD0 low, default) or 0x69 */
+    HuspImuPart part;     /* the part expected; HUSP_PART_AUTO (default): whatever WHO_AM_I
+                             says, among the parts husp_imu_part.h knows */
     HuspImuSettings imu;  /* ranges, DLPF, rate (imu/husp_imu_settings.h; default
                              husp_imu_settings_default: +-1000 deg/s, +-4 g, 42 Hz, 100 Hz) */
-    bool use_mag;         /* talk to the AK8975 (default true) */
+    bool use_mag;         /* talk to the magnetometer (default true) */
     float mount[9];       /* chip -> probe mounting matrix, row-major, b = M c
                              (default 180 deg about x: x_b = x_c, y_b = -y_c, z_b = -z_c) */
     uint8_t retries;      /* extra attempts per bus transfer (default 2) */
@@ -64,11 +69,13 @@ typedef enum HuspMagState { HUSP_MAG_OFF, HUSP_MAG_IDLE, HUSP_MAG_WAIT } HuspMag
 typedef struct HuspMpu9150 {
     HuspI2cBus bus;
     HuspMpu9150Config cfg;
+    const HuspImuPartInfo *info; /* the part found at init (NULL before, or if unknown) */
+    uint8_t who_am_i;  /* what WHO_AM_I read at init (for messages) */
     bool ready;        /* init succeeded */
     bool need_reconfigure; /* a bus fault happened: re-apply the configuration first */
     bool mag_present;
     uint8_t asa[3];
-    float mag_scale[3];  /* uT per LSB per AK axis: 0.3 * (ASA + 128) / 256 */
+    float mag_scale[3];  /* uT per LSB per AK axis: ut_per_lsb * (ASA + 128) / 256 */
     float acc_scale, gyr_scale; /* SI per LSB */
     HuspMagState mag_state;
     uint16_t mag_polls;
@@ -81,9 +88,11 @@ typedef struct HuspMpu9150 {
 
 void husp_mpu9150_default_config(HuspMpu9150Config *cfg);
 
-/* Probe (WHO_AM_I; HUSP_ENODEV if nothing answers, HUSP_EWHOAMI if another chip does),
- * H_RESET, wake with the PLL on gyro X, configure ranges/DLPF/rate, enable DATA_RDY,
- * bypass to the AK8975, check its WIA and read ASA in fuse-ROM mode. If only the
+/* Probe (WHO_AM_I; HUSP_ENODEV if nothing answers, HUSP_EWHOAMI if a chip we do not know
+ * does, or another part than cfg.part: dev->who_am_i and dev->info then say what answered),
+ * H_RESET, wake with the PLL on gyro X, configure ranges/DLPF/rate (and ACCEL_CONFIG2 on
+ * the MPU-9250), enable DATA_RDY, bypass to the magnetometer, check its WIA and read ASA in
+ * fuse-ROM mode. If only the
  * magnetometer fails, returns HUSP_EMAG_NODEV with the device usable (mag_present false).
  * The bus struct is copied. */
 HuspStatus husp_mpu9150_init(HuspMpu9150 *dev, const HuspI2cBus *bus, const HuspMpu9150Config *cfg);

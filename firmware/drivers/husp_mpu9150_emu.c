@@ -1,4 +1,4 @@
-/* MPU-9150 + AK8975 register-level emulator. See husp_mpu9150_emu.h for the facts it
+/* MPU-9150 + AK8975 (and MPU-9250/9255 + AK8963) register-level emulator. See husp_mpu9150_emu.h for the facts it
  * reproduces and their sources. */
 #define _POSIX_C_SOURCE 200809L
 #include "drivers/husp_mpu9150_emu.h"
@@ -18,6 +18,7 @@ void husp_emu_default_config(HuspEmuConfig *cfg)
 {
     static const float mount_180x[9] = {1, 0, 0, 0, -1, 0, 0, 0, -1};
     memset(cfg, 0, sizeof *cfg);
+    cfg->part = HUSP_PART_MPU9150;
     cfg->address = HUSP_MPU_ADDR;
     cfg->asa[0] = 0xAC;
     cfg->asa[1] = 0xB2;
@@ -32,7 +33,7 @@ static void mpu_reset_registers(HuspMpuEmu *emu)
 {
     memset(emu->reg, 0, sizeof emu->reg);
     emu->reg[HUSP_MPU_PWR_MGMT_1] = HUSP_MPU_BIT_SLEEP;
-    emu->reg[HUSP_MPU_WHO_AM_I] = HUSP_MPU_WHO_AM_I_VALUE;
+    emu->reg[HUSP_MPU_WHO_AM_I] = emu->info->who_am_i;
     emu->reg_ptr = 0;
     emu->tick_anchor_s = emu->now_s;
     emu->tick_index = 0;
@@ -54,6 +55,8 @@ void husp_emu_init(HuspMpuEmu *emu, const HuspEmuConfig *cfg)
         emu->cfg = *cfg;
     else
         husp_emu_default_config(&emu->cfg);
+    emu->info = husp_imu_part_info(emu->cfg.part);
+    if (!emu->info) emu->info = husp_imu_part_info(HUSP_PART_MPU9150);
     mpu_reset_registers(emu);
     ak_reset_registers(emu);
 }
@@ -109,7 +112,7 @@ static void mpu_latch_sample(HuspMpuEmu *emu)
         put_be16(&emu->reg[HUSP_MPU_ACCEL_XOUT_H + 2 * i], a);
         put_be16(&emu->reg[HUSP_MPU_GYRO_XOUT_H + 2 * i], g);
     }
-    int16_t t = quantise_int16((emu->cfg.temp_c - HUSP_MPU_TEMP_OFFSET_C) * HUSP_MPU_TEMP_LSB_PER_C);
+    int16_t t = quantise_int16((emu->cfg.temp_c - emu->info->temp_offset_c) * emu->info->temp_lsb_per_c);
     put_be16(&emu->reg[HUSP_MPU_TEMP_OUT_H], t);
 }
 
@@ -117,17 +120,24 @@ static void ak_latch_sample(HuspMpuEmu *emu)
 {
     float mc[3];
     probe_to_chip(emu->cfg.mount, emu->mag, mc);
-    /* AK8975 axes vs the MPU's: x_ak = y_c, y_ak = x_c, z_ak = -z_c (inv_mpu_magn.c). */
+    /* AK8975 and AK8963 axes vs the MPU's: x_ak = y_c, y_ak = x_c, z_ak = -z_c (inv_mpu_magn.c). */
     const float mak[3] = {mc[1], mc[0], -mc[2]};
     bool overflow = false;
+    /* AK8975: 0.3 uT/LSB, +-4095. AK8963: 0.15 uT/LSB, +-32760 at 16 bit; 0.6, +-8190 at 14. */
+    float ut_per_lsb = emu->info->mag_ut_per_lsb;
+    float raw_max = (float)emu->info->mag_raw_max;
+    if (emu->info->mag == HUSP_MAG_AK8963 && !emu->ak_16bit) {
+        ut_per_lsb *= 4.0f;
+        raw_max = 8190.0f;
+    }
     for (int i = 0; i < 3; i++) {
         float sens = (emu->cfg.asa[i] + 128.0f) / 256.0f;
-        float raw = roundf(mak[i] / HUSP_AK_UT_PER_LSB / sens);
-        if (raw > (float)HUSP_AK_RAW_MAX) {
-            raw = (float)HUSP_AK_RAW_MAX;
+        float raw = roundf(mak[i] / ut_per_lsb / sens);
+        if (raw > raw_max) {
+            raw = raw_max;
             overflow = true;
-        } else if (raw < -(float)HUSP_AK_RAW_MAX) {
-            raw = -(float)HUSP_AK_RAW_MAX;
+        } else if (raw < -raw_max) {
+            raw = -raw_max;
             overflow = true;
         }
         uint16_t u = (uint16_t)(int16_t)raw;
@@ -135,6 +145,10 @@ static void ak_latch_sample(HuspMpuEmu *emu)
         emu->ak_reg[HUSP_AK_HXL + 2 * i + 1] = (uint8_t)(u >> 8);
     }
     if (overflow) emu->ak_reg[HUSP_AK_ST2] |= HUSP_AK_BIT_HOFL;
+    if (emu->info->mag == HUSP_MAG_AK8963) {
+        emu->ak_reg[HUSP_AK_ST2] &= (uint8_t)~HUSP_AK8963_BIT_BITM;
+        if (emu->ak_16bit) emu->ak_reg[HUSP_AK_ST2] |= HUSP_AK8963_BIT_BITM;
+    }
 }
 
 /* Run what is due at emu->now_s: MPU sample ticks and the AK conversion. */
@@ -164,10 +178,11 @@ static void emu_update(HuspMpuEmu *emu)
             emu->ak_latched_s = emu->now_s;
         }
         if (emu->faults & HUSP_EMU_FAULT_OVERFLOW) emu->ak_reg[HUSP_AK_ST2] |= HUSP_AK_BIT_HOFL;
-        if (emu->faults & HUSP_EMU_FAULT_DERR) emu->ak_reg[HUSP_AK_ST2] |= HUSP_AK_BIT_DERR;
+        if (emu->faults & HUSP_EMU_FAULT_DERR) emu->ak_reg[HUSP_AK_ST2] |= emu->info->mag_derr_mask;
         if (emu->ak_reg[HUSP_AK_ST1] & HUSP_AK_BIT_DRDY) emu->ak_reg[HUSP_AK_ST1] |= 0x02; /* DOR */
         emu->ak_reg[HUSP_AK_ST1] |= HUSP_AK_BIT_DRDY;
-        emu->ak_reg[HUSP_AK_CNTL] = HUSP_AK_MODE_POWER_DOWN; /* single mode ends in power-down */
+        /* single mode ends in power-down (the AK8963 keeps CNTL1.BIT) */
+        emu->ak_reg[HUSP_AK_CNTL] &= (uint8_t)~0x0Fu;
         emu->ak_measurements++;
     }
 }
@@ -259,25 +274,36 @@ static uint8_t mpu_read(HuspMpuEmu *emu, uint8_t r)
 {
     r &= 0x7F;
     uint8_t v = emu->reg[r];
-    if (r == HUSP_MPU_WHO_AM_I && (emu->faults & HUSP_EMU_FAULT_WRONG_ID)) v = 0x71;
+    if (r == HUSP_MPU_WHO_AM_I && (emu->faults & HUSP_EMU_FAULT_WRONG_ID)) v = 0x70;
     if (r == HUSP_MPU_INT_STATUS) emu->reg[r] = 0; /* INT_RD_CLEAR = 0: cleared by reading */
     return v;
 }
 
-/* ---- AK8975 register semantics ---- */
+/* ---- AK8975 / AK8963 register semantics ---- */
+
+static bool ak_fuse_rom(const HuspMpuEmu *emu)
+{
+    return (emu->ak_reg[HUSP_AK_CNTL] & 0x0F) == HUSP_AK_MODE_FUSE_ROM;
+}
 
 static void ak_write(HuspMpuEmu *emu, uint8_t r, uint8_t v)
 {
     r &= 0x1F;
+    bool ak8963 = emu->info->mag == HUSP_MAG_AK8963;
     if (r == HUSP_AK_CNTL) {
         uint8_t mode = v & 0x0F;
-        emu->ak_reg[HUSP_AK_CNTL] = mode;
+        emu->ak_reg[HUSP_AK_CNTL] = ak8963 ? (uint8_t)(v & 0x1F) : mode; /* AK8963: + BIT */
         emu->ak_measuring = false;
         if (mode == HUSP_AK_MODE_SINGLE || mode == HUSP_AK_MODE_SELF_TEST) {
             emu->ak_measuring = true;
+            emu->ak_16bit = ak8963 && (v & HUSP_AK8963_BIT_16);
             emu->ak_done_s = emu->now_s + emu->cfg.ak_conversion_s;
             emu->ak_reg[HUSP_AK_ST2] &= (uint8_t)~HUSP_AK_BIT_HOFL; /* cleared at next start */
         }
+        return;
+    }
+    if (ak8963 && r == HUSP_AK8963_CNTL2) {
+        if (v & 0x01) ak_reset_registers(emu); /* SRST; self-clearing */
         return;
     }
     if (r == HUSP_AK_ASTC || r == 0x0F) emu->ak_reg[r] = v; /* ASTC, I2CDIS */
@@ -287,10 +313,11 @@ static uint8_t ak_read(HuspMpuEmu *emu, uint8_t r)
 {
     r &= 0x1F;
     if (r >= HUSP_AK_ASAX && r <= HUSP_AK_ASAX + 2)
-        return emu->ak_reg[HUSP_AK_CNTL] == HUSP_AK_MODE_FUSE_ROM ? emu->cfg.asa[r - HUSP_AK_ASAX] : 0;
+        return ak_fuse_rom(emu) ? emu->cfg.asa[r - HUSP_AK_ASAX] : 0;
     uint8_t v = emu->ak_reg[r];
     if (r >= HUSP_AK_HXL && r <= HUSP_AK_HXL + 5) {
-        if (emu->ak_measuring) emu->ak_reg[HUSP_AK_ST2] |= HUSP_AK_BIT_DERR; /* read outside readable period */
+        if (emu->ak_measuring) /* read outside the readable period (AK8975 only has DERR) */
+            emu->ak_reg[HUSP_AK_ST2] |= emu->info->mag_derr_mask;
         emu->ak_reg[HUSP_AK_ST1] &= (uint8_t)~0x03u;
     } else if (r == HUSP_AK_ST2) {
         v = emu->ak_reg[HUSP_AK_ST2];

@@ -1,6 +1,7 @@
-/* In-process register-level emulator of the MPU-9150 and its AK8975 magnetometer, behind
- * the HuspI2cBus interface, so that the real driver runs unchanged in tests and in the
- * virtual probe.
+/* In-process register-level emulator of the MPU-9150 and its AK8975 magnetometer, or (cfg.part)
+ * of the MPU-9250 / MPU-9255 and their AK8963, behind the HuspI2cBus interface, so that the
+ * real driver runs unchanged in tests and in the virtual probe. One emulator for the
+ * family: the parts differ only in what husp_imu_part.h describes.
  *
  * What it does (the register-level part only; the sensor error model -- noise, bias,
  * drift, hard/soft iron, DLPF response -- lives in the Python simulator, which feeds the
@@ -29,6 +30,13 @@
  *   - The magnetometer raw value is raw = H / 0.3 uT / ((ASA + 128) / 256), so that the
  *     driver's Hadj = raw * (ASA + 128) / 256 * 0.3 uT returns H.
  *
+ *   - MPU-9250/9255 (cfg.part): WHO_AM_I 0x71/0x73; ACCEL_CONFIG2 (0x1D) is a plain
+ *     read/write register (the accelerometer DLPF response is the simulator's business);
+ *     TEMP_OUT = (T - 21) * 333.87. Their AK8963: CNTL1 (0x0A) bit 4 BIT picks the output
+ *     width of the measurements it starts (1: 16-bit, 0.15 uT/LSB, +-32760; 0: 14-bit,
+ *     0.6 uT/LSB, +-8190), mirrored in ST2 bit 4 BITM; fuse-ROM mode is CNTL1 low nibble
+ *     0x0F; CNTL2 (0x0B) SRST resets the AK8963; there is no DERR (ST2 bit 2 stays 0, the
+ *     DERR fault does nothing there).
  * Clock: husp_emu_set_time() / husp_emu_advance() drive it (tests, the virtual probe);
  * husp_emu_follow_monotonic() makes every bus access read CLOCK_MONOTONIC instead.
  * Not emulated: the FIFO contents, the I2C master (SLV0..4) path, AK8975 self-test field,
@@ -40,6 +48,7 @@
 #include <stdint.h>
 
 #include "drivers/husp_i2c.h"
+#include "drivers/husp_imu_part.h"
 
 /* Faults (a bit mask): husp_emu_inject_fault() sets bits, husp_emu_clear_fault() clears. */
 enum {
@@ -51,13 +60,15 @@ enum {
     HUSP_EMU_FAULT_STUCK = 1u << 4,      /* data registers (MPU and AK) stop updating */
     HUSP_EMU_FAULT_MISSING = 1u << 5,    /* no chip on the bus at all (both addresses NACK) */
     HUSP_EMU_FAULT_DERR = 1u << 6,       /* every AK measurement ends with ST2 DERR */
-    HUSP_EMU_FAULT_WRONG_ID = 1u << 7,   /* WHO_AM_I reads 0x71 (an MPU-9250) */
+    HUSP_EMU_FAULT_WRONG_ID = 1u << 7,   /* WHO_AM_I reads 0x70 (an MPU-6500: no magnetometer,
+                                            a part the driver does not take) */
     HUSP_EMU_FAULT_AK_NO_DRDY = 1u << 8, /* AK measurements never complete (DRDY stays 0) */
 };
 
 typedef struct HuspEmuConfig {
+    HuspImuPart part;       /* the part emulated (default HUSP_PART_MPU9150; AUTO means that) */
     uint8_t address;        /* MPU address, 0x68 (default) or 0x69 */
-    uint8_t asa[3];         /* AK8975 fuse-ROM sensitivity adjustment X, Y, Z */
+    uint8_t asa[3];         /* magnetometer fuse-ROM sensitivity adjustment X, Y, Z */
     float mount[9];         /* chip -> probe mounting matrix, row-major (b = M c) */
     float temp_c;           /* die temperature reported in TEMP_OUT */
     double ak_conversion_s; /* single-measurement time (7.3 ms typical, 9 ms max) */
@@ -67,13 +78,15 @@ typedef struct HuspEmuConfig {
 
 typedef struct HuspMpuEmu {
     HuspEmuConfig cfg;
-    uint8_t reg[128];   /* MPU-9150 register file */
-    uint8_t ak_reg[32]; /* AK8975 register file */
+    const HuspImuPartInfo *info; /* the part emulated */
+    uint8_t reg[128];   /* MPU register file */
+    uint8_t ak_reg[32]; /* AK8975 / AK8963 register file */
     uint8_t reg_ptr, ak_ptr;
     double now_s;          /* emulator clock */
     double tick_anchor_s;  /* time of sample tick 0 since the last wake/rate change */
     int64_t tick_index;    /* last tick that latched data */
     bool ak_measuring;
+    bool ak_16bit;         /* AK8963: width of the running measurement (CNTL1.BIT at its start) */
     double ak_done_s;      /* completion time of the running AK measurement */
     uint32_t faults;
     double reset_until_s;  /* H_RESET in progress until then */
@@ -87,7 +100,7 @@ typedef struct HuspMpuEmu {
     uint32_t samples_latched, ak_measurements, transfers, nacks;
 } HuspMpuEmu;
 
-/* Defaults: address 0x68, ASA {0xAC, 0xB2, 0xA0}, mount 180 deg about x, 25 C, 7.3 ms,
+/* Defaults: MPU-9150, address 0x68, ASA {0xAC, 0xB2, 0xA0}, mount 180 deg about x, 25 C, 7.3 ms,
  * reset 50 ms. */
 void husp_emu_default_config(HuspEmuConfig *cfg);
 /* Power-on: registers at their reset values (asleep), time 0, no faults. cfg may be NULL

@@ -1,4 +1,5 @@
-/* MPU-9150 and AK8975 register map (the subset the driver and the emulator use).
+/* MPU-9150 and AK8975 register map (the subset the driver and the emulator use), and the
+ * few registers and bits the MPU-9250's and AK8963's maps add (husp_imu_part.h).
  * Sources: InvenSense MPU-9150 Register Map rev 4.2 / MPU-6000 register map; AKM AK8975
  * datasheet; cross-checked against Linux drivers/iio/imu/inv_mpu6050/inv_mpu_iio.h and
  * drivers/iio/magnetometer/ak8975.c. */
@@ -12,6 +13,7 @@
 #define HUSP_MPU_CONFIG 0x1A       /* DLPF_CFG bits 2:0 */
 #define HUSP_MPU_GYRO_CONFIG 0x1B  /* FS_SEL bits 4:3 */
 #define HUSP_MPU_ACCEL_CONFIG 0x1C /* AFS_SEL bits 4:3 */
+#define HUSP_MPU_ACCEL_CONFIG2 0x1D /* MPU-9250 only: A_DLPF_CFG bits 2:0, ACCEL_FCHOICE_B bit 3 */
 #define HUSP_MPU_FIFO_EN 0x23
 #define HUSP_MPU_INT_PIN_CFG 0x37
 #define HUSP_MPU_BIT_BYPASS_EN 0x02
@@ -50,6 +52,9 @@
 #define HUSP_AK_MODE_SINGLE 0x01
 #define HUSP_AK_MODE_SELF_TEST 0x08
 #define HUSP_AK_MODE_FUSE_ROM 0x0F
+#define HUSP_AK8963_BIT_16 0x10  /* AK8963 CNTL1 BIT: 16-bit output (0: 14-bit) */
+#define HUSP_AK8963_BIT_BITM 0x10 /* AK8963 ST2 BITM: mirrors the output width of this sample */
+#define HUSP_AK8963_CNTL2 0x0B    /* SRST bit 0 */
 #define HUSP_AK_ASTC 0x0C
 #define HUSP_AK_ASAX 0x10 /* 0x10..0x12 sensitivity adjustment, fuse-ROM mode only */
 

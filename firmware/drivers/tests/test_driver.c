@@ -1,5 +1,8 @@
 /* The driver against the emulator: init sequence, SI conversion, every fault's status,
- * recovery when the fault clears, bounded work (no hang). */
+ * recovery when the fault clears, bounded work (no hang). Run once per emulated part
+ * (argv[1]: mpu9150, the default, or mpu9250 / mpu9255; CMakeLists.txt runs each): the
+ * family shares the driver and the emulator, so it shares these tests too. */
+#include <stdio.h>
 #include <string.h>
 
 #include "drivers/husp_mpu9150.h"
@@ -11,13 +14,17 @@ static HuspMpuEmu emu;
 static HuspI2cBus bus;
 static HuspMpu9150 dev;
 static HuspMpu9150Config cfg;
+static HuspImuPart part = HUSP_PART_MPU9150; /* the part emulated */
 
 static const float G = 9.80665f;
 static const float DPS = 0.017453292519943295f;
 
 static HuspStatus setup(uint32_t faults_before_init)
 {
-    husp_emu_init(&emu, NULL);
+    HuspEmuConfig ecfg;
+    husp_emu_default_config(&ecfg);
+    ecfg.part = part;
+    husp_emu_init(&emu, &ecfg);
     husp_emu_inject_fault(&emu, faults_before_init);
     bus = husp_emu_bus(&emu);
     husp_mpu9150_default_config(&cfg);
@@ -227,8 +234,13 @@ static void test_data_faults(void)
 
     husp_emu_inject_fault(&emu, HUSP_EMU_FAULT_DERR);
     (void)step(&s);
-    HUSP_CHECK(step(&s) == HUSP_EMAG_DERR);
-    HUSP_CHECK(s.imu_valid && !s.mag_valid && s.mag_status == HUSP_EMAG_DERR);
+    if (husp_imu_part_info(part)->mag_derr_mask) {
+        HUSP_CHECK(step(&s) == HUSP_EMAG_DERR);
+        HUSP_CHECK(s.imu_valid && !s.mag_valid && s.mag_status == HUSP_EMAG_DERR);
+    } else { /* the AK8963 has no DERR: the fault changes nothing */
+        HUSP_CHECK(step(&s) == HUSP_OK);
+        HUSP_CHECK(s.imu_valid && s.mag_valid);
+    }
     husp_emu_clear_fault(&emu, HUSP_EMU_FAULT_DERR);
     (void)step(&s);
     expect_recovery();
@@ -370,8 +382,12 @@ static void test_random_chip(void)
     HUSP_CHECK(inits_ok > 0); /* the read path was exercised */
 }
 
-int main(void)
+int main(int argc, char **argv)
 {
+    if (argc > 1 && (!husp_imu_part_parse(argv[1], &part) || part == HUSP_PART_AUTO)) {
+        fprintf(stderr, "test_driver: unknown part %s\n", argv[1]);
+        return 2;
+    }
     HUSP_RUN(test_random_chip);
     HUSP_RUN(test_driver_applies_the_settings);
     HUSP_RUN(test_init_sequence);

@@ -333,7 +333,7 @@ static void test_faults(void)
     HUSP_CHECK(husp_i2c_read_regs(&bus, 0x68, 0x3B, v, 4) == 0);
 
     husp_emu_inject_fault(&emu, HUSP_EMU_FAULT_WRONG_ID);
-    HUSP_CHECK(rd(0x68, 0x75) == 0x71);
+    HUSP_CHECK(rd(0x68, 0x75) == 0x70); /* an MPU-6500: no part the driver takes */
     husp_emu_clear_fault(&emu, HUSP_EMU_FAULT_WRONG_ID);
 
     husp_emu_inject_fault(&emu, HUSP_EMU_FAULT_OVERFLOW);
