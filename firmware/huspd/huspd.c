@@ -59,6 +59,8 @@ static void send_hello(Huspd *d)
         h->capabilities |= HUSP_CAP_MAGNETOMETER;
     if (d->opt.emulator)
         h->capabilities |= HUSP_CAP_EMULATOR;
+    if (d->dev.info) /* the part WHO_AM_I named (0 until the chip answers) */
+        h->capabilities |= ((uint32_t)d->dev.info->part << HUSP_CAP_SENSOR_SHIFT) & HUSP_CAP_SENSOR_MASK;
     h->mode = (uint8_t)d->mode;
     send_msg(d, &m);
 }
@@ -230,6 +232,7 @@ static int open_sensor(Huspd *d)
         HuspEmuConfig ecfg;
         husp_emu_default_config(&ecfg);
         ecfg.address = d->opt.address;
+        ecfg.part = d->opt.emu_sensor;
         husp_emu_init(&d->emu, &ecfg);
         d->bus = husp_emu_bus(&d->emu);
         /* Driver waits advance the emulator's clock instead of sleeping. */
@@ -261,7 +264,8 @@ static int open_sensor(Huspd *d)
             HLOG_E("cannot open I2C bus %s: %s", d->opt.bus_path, strerror(-r));
             return HUSPD_EXIT_START;
         }
-        HLOG_I("sensor: MPU-9150 at 0x%02x on %s", d->opt.address, d->opt.bus_path);
+        HLOG_I("sensor: %s at 0x%02x on %s", d->opt.sensor == HUSP_PART_AUTO ? "IMU" : husp_imu_part_name(d->opt.sensor),
+               d->opt.address, d->opt.bus_path);
     }
     return HUSPD_EXIT_OK;
 }
@@ -321,6 +325,7 @@ int huspd_open(Huspd *d, const HuspdOptions *opt, const HuspdClock *clock)
      * follow from them, the calibration is checked against them (imu/husp_imu_settings.h). */
     husp_mpu9150_default_config(&d->dev_cfg);
     d->dev_cfg.address = d->opt.address;
+    d->dev_cfg.part = d->opt.sensor;
     husp_imu_settings_for_rate(&d->dev_cfg.imu, (float)d->opt.rate_hz);
     char what[80];
     HLOG_I("sensor settings: %s (for %.4g Hz reads)",
@@ -346,6 +351,14 @@ int huspd_open(Huspd *d, const HuspdOptions *opt, const HuspdClock *clock)
     if (opt->emulator)
         apply_faults(d, 0.0); /* a fault from t = 0 is there when the chip is probed */
     init_sensor(d, d->clock.now_ns(d->clock.ctx));
+    if (!d->dev_ready && d->dev.last_status == HUSP_EWHOAMI && d->dev.info) {
+        /* Another part of the family answered than --sensor names: retrying cannot help,
+         * and running it with the wrong settings would be worse. */
+        HLOG_E("sensor: --sensor %s given, but WHO_AM_I reads 0x%02x: an %s; not starting "
+               "(--sensor auto takes it)",
+               husp_imu_part_info(opt->sensor)->option, d->dev.who_am_i, d->dev.info->name);
+        return HUSPD_EXIT_START;
+    }
     HLOG_I("huspd %d.%d.%d: probe %s, %.1f Hz, mode %s, wire protocol %u", HUSPD_VERSION_MAJOR,
            HUSPD_VERSION_MINOR, HUSPD_VERSION_PATCH, d->serial, opt->rate_hz,
            d->mode == HUSP_MODE_RAW ? "raw" : d->mode == HUSP_MODE_BOTH ? "both" : "attitude",
@@ -491,12 +504,15 @@ static void init_sensor(Huspd *d, int64_t now_ns)
     if (st == HUSP_OK || st == HUSP_EMAG_NODEV) {
         d->dev_ready = true;
         if (st == HUSP_EMAG_NODEV)
-            HLOG_W("sensor: MPU-9150 ready but %s: attitude without heading correction",
-                   husp_status_str(st));
+            HLOG_W("sensor: %s ready but %s: attitude without heading correction",
+                   d->dev.info->name, husp_status_str(st));
         else
-            HLOG_I("sensor: MPU-9150 and AK8975 ready (chip rate %.1f Hz)",
-                   (double)husp_imu_rate_hz(&d->dev_cfg.imu));
+            HLOG_I("sensor: %s and %s ready (WHO_AM_I 0x%02x, chip rate %.1f Hz)", d->dev.info->name,
+                   d->dev.info->mag_name, d->dev.who_am_i, (double)husp_imu_rate_hz(&d->dev_cfg.imu));
     } else {
+        if (st == HUSP_EWHOAMI && !d->dev.info && !d->fault_logged)
+            HLOG_W("sensor: WHO_AM_I reads 0x%02x: not a part huspd knows (docs/drivers.md)",
+                   d->dev.who_am_i);
         d->next_init_ns = now_ns + INIT_RETRY_NS;
         note_fault(d, st);
     }

@@ -27,6 +27,8 @@ void huspd_options_default(HuspdOptions *o)
     o->log_level = HUSPD_LOG_INFO;
     o->variant = HUSP_VARIANT_IMPROVED; /* passes the rig tests, ~1 % of the ARM926 at 30 Hz: docs/accuracy.md */
     o->address = 0x68;
+    o->sensor = HUSP_PART_AUTO;
+    o->emu_sensor = HUSP_PART_MPU9150;
 }
 
 void huspd_print_help(FILE *out)
@@ -53,8 +55,14 @@ void huspd_print_help(FILE *out)
 "\n"
 "OPTIONS\n"
 "  Sensor (one of):\n"
-"    --bus DEVICE         Linux i2c-dev bus of the MPU-9150, e.g. /dev/i2c-1\n"
-"    --emulator           the in-process MPU-9150/AK8975 emulator (the virtual probe)\n"
+"    --bus DEVICE         Linux i2c-dev bus of the IMU, e.g. /dev/i2c-1\n"
+"    --emulator           the in-process chip emulator (the virtual probe)\n"
+"    --sensor auto|mpu9150|mpu9250|mpu9255\n"
+"                         the IMU part: auto (default) takes what WHO_AM_I says (0x68\n"
+"                         MPU-9150 + AK8975, 0x71 MPU-9250 / 0x73 MPU-9255 + AK8963); a\n"
+"                         named part that is not the one answering stops huspd (exit 2)\n"
+"    --emu-sensor mpu9150|mpu9250|mpu9255  the part the emulator emulates (default\n"
+"                         mpu9150, the original probe's)\n"
 "    --stream FILE|-      emulator input: a motion-stream CSV (t_s,gx,..,yaw_deg). A regular\n"
 "                         file plays in real time by its t_s column; '-' (stdin), a FIFO or\n"
 "                         a device is live input: each line is applied when it arrives.\n"
@@ -65,7 +73,7 @@ void huspd_print_help(FILE *out)
 "                         inject an emulator fault at START s for DURATION s (repeatable);\n"
 "                         KIND: nack, ak-nack, short-read, overflow, stuck, missing, derr,\n"
 "                         wrong-id, ak-no-drdy\n"
-"    --address ADDR       MPU-9150 I2C address, 0x68 (default) or 0x69\n"
+"    --address ADDR       IMU I2C address, 0x68 (default) or 0x69\n"
 "  Output (default: --output /dev/ttyGS0, the USB gadget serial port):\n"
 "    --output DEVICE|FILE|-  serial device (termios raw mode at --baud), a file, or '-' for\n"
 "                         stdout\n"
@@ -116,7 +124,8 @@ void huspd_print_help(FILE *out)
 "EXIT STATUS\n"
 "    0  stopped by SIGTERM/SIGINT, --duration elapsed, or the stream ended (--stream-end exit)\n"
 "    1  usage error\n"
-"    2  cannot start: output or bus cannot be opened, calibration refused (--calib-strict)\n"
+"    2  cannot start: output or bus cannot be opened, calibration refused (--calib-strict),\n"
+"       the IMU is another part than --sensor names\n"
 "    3  the output went away (stdout/file reader closed)\n"
 "\n"
 "EXAMPLES\n"
@@ -178,7 +187,8 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
 {
     enum { O_BUS = 256, O_EMU, O_STREAM, O_STREAM_END, O_FAULT, O_ADDR, O_OUTPUT, O_PTY,
            O_PTY_LINK, O_BAUD, O_RATE, O_MODE, O_VARIANT, O_HELLO, O_STATUS, O_DURATION,
-           O_SERIAL, O_CALIB, O_STRICT, O_NOCALIB, O_LOGLEVEL, O_SYSLOG, O_PRIO, O_IMPROVED };
+           O_SERIAL, O_CALIB, O_STRICT, O_NOCALIB, O_LOGLEVEL, O_SYSLOG, O_PRIO, O_IMPROVED,
+           O_SENSOR, O_EMU_SENSOR };
     static const struct option longopts[] = {
         {"bus", required_argument, 0, O_BUS},       {"emulator", no_argument, 0, O_EMU},
         {"stream", required_argument, 0, O_STREAM}, {"stream-end", required_argument, 0, O_STREAM_END},
@@ -194,6 +204,7 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
         {"no-calib", no_argument, 0, O_NOCALIB},
         {"log-level", required_argument, 0, O_LOGLEVEL}, {"syslog", no_argument, 0, O_SYSLOG},
         {"priority", required_argument, 0, O_PRIO},
+        {"sensor", required_argument, 0, O_SENSOR}, {"emu-sensor", required_argument, 0, O_EMU_SENSOR},
         {"help", no_argument, 0, 'h'},              {"version", no_argument, 0, 'V'},
         {0, 0, 0, 0},
     };
@@ -222,6 +233,14 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
             o->address = (uint8_t)a;
             break;
         }
+        case O_SENSOR:
+            if (!husp_imu_part_parse(optarg, &o->sensor)) goto bad;
+            break;
+        case O_EMU_SENSOR:
+            if (!husp_imu_part_parse(optarg, &o->emu_sensor) || o->emu_sensor == HUSP_PART_AUTO)
+                goto bad;
+            o->emu_sensor_given = true;
+            break;
         case O_OUTPUT: o->output = optarg; break;
         case O_PTY: o->pty = true; break;
         case O_PTY_LINK: o->pty_link = optarg; o->pty = true; break;
@@ -308,6 +327,10 @@ int huspd_options_parse(HuspdOptions *o, int argc, char **argv, FILE *out, FILE 
     if (o->stream_path && !o->emulator) {
         fprintf(err, "huspd: --stream needs --emulator\n");
         goto usage;
+    }
+    if (o->emu_sensor_given && !o->emulator) {
+        fprintf(err, "huspd: --emu-sensor needs --emulator\n");
+        return -1;
     }
     if (o->n_faults && !o->emulator) {
         fprintf(err, "huspd: --emu-fault needs --emulator\n");

@@ -6,6 +6,8 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "drivers/husp_imu_part.h"
+
 #define HUSPD_VERSION_MAJOR 0
 #define HUSPD_VERSION_MINOR 1
 #define HUSPD_VERSION_PATCH 0
@@ -42,6 +44,9 @@ typedef struct HuspdOptions {
     int variant;            /* --variant paper|improved */
     char improved[256];     /* --improved NAME=VALUE (repeatable), "name=value ..." */
     uint8_t address;        /* --address 0x68|0x69 */
+    HuspImuPart sensor;     /* --sensor auto|mpu9150|mpu9250|mpu9255 (AUTO: by WHO_AM_I) */
+    HuspImuPart emu_sensor; /* --emu-sensor: the part emulated (default MPU-9150) */
+    bool emu_sensor_given;
     int priority;           /* --priority N: SCHED_FIFO priority (0: normal scheduling) */
     HuspdFaultSpec faults[HUSPD_MAX_FAULTS];
     int n_faults;

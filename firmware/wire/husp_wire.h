@@ -60,6 +60,10 @@ enum {
     HUSP_CAP_EMULATOR = 1u << 5,
     HUSP_CAP_GYRO_BIAS3 = 1u << 6, /* ATTITUDE gyro_bias is the filter's whole gyro bias in
                                       the probe frame (without it: [2] the yaw-rate bias) */
+    /* Bits 8..11: the IMU part, HuspImuPart's number (1 MPU-9150, 2 MPU-9250, 3 MPU-9255);
+     * 0: not stated (an older probe, or the chip not identified yet). */
+    HUSP_CAP_SENSOR_SHIFT = 8,
+    HUSP_CAP_SENSOR_MASK = 0xFu << 8,
 };
 
 /* Output modes (HELLO.mode, COMMAND SET_MODE argument). */

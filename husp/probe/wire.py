@@ -58,6 +58,13 @@ class Capability(enum.IntFlag):
     GYRO_BIAS3 = 1 << 6  # ATTITUDE gyro_bias: the whole gyro bias, probe frame
 
 
+# HELLO capabilities bits 8..11: the IMU part (firmware/drivers/husp_imu_part.h); 0 = not
+# stated (an older probe, or the chip not identified yet).
+SENSOR_PART_SHIFT = 8
+SENSOR_PART_MASK = 0xF << SENSOR_PART_SHIFT
+SENSOR_PARTS = {1: "MPU-9150", 2: "MPU-9250", 3: "MPU-9255"}
+
+
 class Mode(enum.IntEnum):
     ATTITUDE = 0
     RAW = 1
@@ -212,6 +219,13 @@ class Hello(Message):
     @property
     def firmware_version(self) -> str:
         return f"{self.fw_major}.{self.fw_minor}.{self.fw_patch}"
+
+    @property
+    def sensor_part(self) -> str | None:
+        """The IMU part the probe found ("MPU-9250"), None if the HELLO does not say;
+        "part N" for a code this version does not know."""
+        code = (self.capabilities & SENSOR_PART_MASK) >> SENSOR_PART_SHIFT
+        return SENSOR_PARTS.get(code, f"part {code}") if code else None
 
 
 @dataclass

@@ -441,12 +441,23 @@ static void test_options(void)
     HUSP_CHECK(huspd_options_parse(&o, 11, ok, null, null) == 0);
     HUSP_CHECK(o.rate_hz == 200.0 && o.pty && o.mode == HUSP_MODE_BOTH && o.n_faults == 1);
     HUSP_CHECK(o.faults[0].start_s == 1.5 && o.faults[0].duration_s == 0.5);
+    HUSP_CHECK(o.sensor == HUSP_PART_AUTO && o.emu_sensor == HUSP_PART_MPU9150); /* defaults */
+    char *parts[] = {"huspd", "--emulator", "--sensor", "mpu9250", "--emu-sensor", "mpu9255", NULL};
+    huspd_options_default(&o);
+    HUSP_CHECK(huspd_options_parse(&o, 6, parts, null, null) == 0);
+    HUSP_CHECK(o.sensor == HUSP_PART_MPU9250 && o.emu_sensor == HUSP_PART_MPU9255);
+    char *emu_needs_emulator[] = {"huspd", "--bus", "/dev/i2c-1", "--emu-sensor", "mpu9250", NULL};
+    huspd_options_default(&o);
+    HUSP_CHECK(huspd_options_parse(&o, 5, emu_needs_emulator, null, null) == -1);
     char *bad[][4] = {{"huspd", "--emulator", "--rate", "0"},
                       {"huspd", "--emulator", "--baud", "1234"},
                       {"huspd", "--bus", "/dev/i2c-1", "--emulator"},
                       {"huspd", "--emulator", "--emu-fault", "melt@1"},
-                      {"huspd", "--emulator", "--mode", "fast"}};
-    for (int i = 0; i < 5; i++) {
+                      {"huspd", "--emulator", "--mode", "fast"},
+                      {"huspd", "--emulator", "--sensor", "mpu6050"},
+                      {"huspd", "--emulator", "--emu-sensor", "auto"},
+                      {"huspd", "--bus", "/dev/i2c-1", "--emu-sensor"}};
+    for (int i = 0; i < 8; i++) {
         huspd_options_default(&o);
         HUSP_CHECK(huspd_options_parse(&o, 4, bad[i], null, null) == -1);
     }
@@ -642,6 +653,79 @@ static void test_fast_twist_is_fused(void)
     write_stream(3.5);
 }
 
+/* The daemon on the MPU-9250 emulator: identified by WHO_AM_I (--sensor auto), named in
+ * HELLO, the AK8963's 16-bit field in RAW_SAMPLE, the attitude following the stream. */
+static void test_mpu9250_end_to_end(void)
+{
+    static const HuspImuPart emulated[] = {HUSP_PART_MPU9250, HUSP_PART_MPU9255, HUSP_PART_MPU9150};
+    for (size_t p = 0; p < sizeof emulated / sizeof emulated[0]; p++) {
+        HuspdOptions o;
+        base_options(&o);
+        o.emu_sensor = emulated[p];
+        o.mode = HUSP_MODE_BOTH;
+        o.duration_s = 2.0;
+        FakeClock clk = {.now = 0, .late_at = -1};
+        HUSP_CHECK(run(&o, &clk) == HUSPD_EXIT_OK);
+        int hello = 0, raw_mag = 0, att = 0;
+        float last_err = 999.0f;
+        for (int i = 0; i < frames.n; i++) {
+            const HuspWireMessage *m = &frames.msgs[i];
+            if (m->type == HUSP_MSG_HELLO) {
+                hello++;
+                uint32_t code = (m->u.hello.capabilities & HUSP_CAP_SENSOR_MASK) >> HUSP_CAP_SENSOR_SHIFT;
+                HUSP_CHECK(code == (uint32_t)emulated[p]);
+                HUSP_CHECK(m->u.hello.capabilities & HUSP_CAP_MAGNETOMETER);
+            } else if (m->type == HUSP_MSG_RAW_SAMPLE && m->u.raw.mag_valid) {
+                raw_mag++;
+                /* The stream's field, |B| = 45.4 uT, to a few LSB (0.15 uT, or 0.3). */
+                float b = sqrtf(m->u.raw.mag[0] * m->u.raw.mag[0] + m->u.raw.mag[1] * m->u.raw.mag[1] +
+                                m->u.raw.mag[2] * m->u.raw.mag[2]);
+                HUSP_CHECK_NEAR(b, 45.404f, 0.6f);
+                HUSP_CHECK_NEAR(m->u.raw.temp_c, 25.0f, 0.01f);
+            } else if (m->type == HUSP_MSG_ATTITUDE) {
+                att++;
+                float truth = YAW_RATE_DEG * (float)m->u.attitude.t_us * 1e-6f;
+                last_err = fabsf(wrap_deg(m->u.attitude.yaw * 180.0f / PI_F - truth));
+            }
+        }
+        HUSP_CHECK(hello >= 1 && raw_mag >= 50 && att >= 50);
+        HUSP_CHECK(last_err < 2.0f);
+        HUSP_CHECK(dut.dev.info && dut.dev.info->part == emulated[p]);
+    }
+}
+
+static HuspdOptions mismatch_opt;
+static int mismatch_rc;
+static void run_mismatch_case(void)
+{
+    FakeClock clk = {.now = 0, .late_at = -1};
+    mismatch_rc = run(&mismatch_opt, &clk);
+}
+
+/* --sensor names another part than the one answering: a clear error, exit 2, no frames
+ * of a wrongly configured chip. */
+static void test_sensor_mismatch_stops_huspd(void)
+{
+    base_options(&mismatch_opt);
+    mismatch_opt.emu_sensor = HUSP_PART_MPU9250;
+    mismatch_opt.sensor = HUSP_PART_MPU9150;
+    char log[4096];
+    capture_stderr(run_mismatch_case, log, sizeof log);
+    HUSP_CHECK(mismatch_rc == HUSPD_EXIT_START);
+    HUSP_CHECK(strstr(log, "--sensor mpu9150 given, but WHO_AM_I reads 0x71: an MPU-9250") != NULL);
+    int att = 0;
+    for (int i = 0; i < frames.n; i++) att += frames.msgs[i].type == HUSP_MSG_ATTITUDE;
+    HUSP_CHECK(att == 0);
+    /* The part named right: it runs. */
+    mismatch_opt.sensor = HUSP_PART_MPU9250;
+    mismatch_opt.duration_s = 0.5;
+    huspd_log_setup(HUSPD_LOG_INFO, false); /* the identification is an info line */
+    capture_stderr(run_mismatch_case, log, sizeof log);
+    huspd_log_setup(HUSPD_LOG_ERROR, false);
+    HUSP_CHECK(mismatch_rc == HUSPD_EXIT_OK);
+    HUSP_CHECK(strstr(log, "MPU-9250 and AK8963 ready (WHO_AM_I 0x71") != NULL);
+}
+
 int main(void)
 {
     huspd_log_setup(HUSPD_LOG_ERROR, false);
@@ -657,6 +741,8 @@ int main(void)
     HUSP_RUN(test_improved_params_and_the_three_axis_bias);
     HUSP_RUN(test_sighup_with_a_bad_file_keeps_the_calibration);
     HUSP_RUN(test_raw_mode_and_stream_end);
+    HUSP_RUN(test_mpu9250_end_to_end);
+    HUSP_RUN(test_sensor_mismatch_stops_huspd);
     unlink(STREAM);
     unlink(OUT);
     return husp_test_report();
