@@ -23,7 +23,8 @@
 
 static const char usage_text[] =
     "NAME\n"
-    "    huspcal - calibrate a HUSP probe's MPU-9150 (gyro, accelerometer, magnetometer)\n"
+    "    huspcal - calibrate a HUSP probe's IMU, MPU-9150 or MPU-9250/9255 (gyro, accelerometer,\n"
+    "    magnetometer)\n"
     "\n"
     "SYNOPSIS\n"
     "    huspcal [--bus DEV] [--out FILE] [--probe-id ID] [options]\n"
@@ -46,7 +47,7 @@ static const char usage_text[] =
     "\n"
     "OPTIONS\n"
     "    --bus DEV           I2C bus device (default /dev/i2c-1)\n"
-    "    --address ADDR      MPU-9150 I2C address, 0x68 (default) or 0x69\n"
+    "    --address ADDR      IMU I2C address, 0x68 (default) or 0x69\n"
     "    --emulator          use the in-process MPU-9150 emulator instead of a bus\n"
     "    --stream FILE       motion stream (CSV, docs/drivers.md) driving the emulator;\n"
     "                        '-' reads standard input. Required with --emulator.\n"
@@ -383,7 +384,8 @@ int main(int argc, char **argv)
     proc.imu = dcfg.imu;
     HuspStatus st = husp_mpu9150_init(&dev, &bus, &dcfg);
     if (st != HUSP_OK && !(st == HUSP_EMAG_NODEV && !(proc.steps & HUSPCAL_STEP_ROTATION))) {
-        fprintf(stderr, "huspcal: MPU-9150 init failed: %s\n", husp_status_str(st));
+        fprintf(stderr, "huspcal: IMU init failed: %s (WHO_AM_I 0x%02x: %s)\n", husp_status_str(st),
+                dev.who_am_i, dev.info ? dev.info->name : "not a part the driver knows");
         return 3;
     }
     /* Quantisation noise floor of the variances: LSB^2 / 12. */
