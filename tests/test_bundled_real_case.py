@@ -1,7 +1,8 @@
 """The bundled real case (husp/realcases/bone-surface-l14, from PLUS's BoneUltrasound_L14):
 it loads, the build installs it beside the procedural cases, each target is reachable
-(the engine says `at` at its pose, and only there), and its contours lie on the bone line
-of the images: a bright line with a dark acoustic shadow under it."""
+(the engine says `at` at its pose, and only there), its contours lie on the bone line
+of the images (a bright line with a dark acoustic shadow under it), and it is the studio's
+output: the authored document (bone-surface-l14.authoring.json) is what it holds."""
 
 import json
 
@@ -12,10 +13,11 @@ from scipy import ndimage
 from husp import REPO_ROOT
 from husp.cases import load_case
 from husp.cases.engine import ImageEngine
+from husp.cases.errors import CaseError
 from husp.cases.placement import PAD_TO_ANATOMICAL
 from husp.cli import main
 from husp.realcases import content_hash, install_real_cases, shipped_cases
-from husp.realcases.bone_l14 import BONE, CASE_DIR, CASE_ID, MUSCLE
+from husp.realcases.bone_l14 import BONE, CASE_DIR, CASE_ID, MUSCLE, authored, on_kept_frames
 
 MAX_BYTES = 5_000_000
 
@@ -82,10 +84,9 @@ def test_the_contours_lie_on_the_bone_line(case):
         im = ndimage.gaussian_filter(img.astype(float), 2.0)
         for off in (-6, 6):
             assert im[rows + off, cols].mean() < on.mean(), (k, off)
-        # deeper than the muscle: the muscle outline lies above it, over the same columns
+        # deeper than the muscle: every point of the muscle outline lies above the bone line
         (muscle,) = case.polygons[k][MUSCLE]
-        top = muscle[: len(bone)]
-        assert np.all(top[:, 1] < np.interp(top[:, 0], bone[:, 0], bone[:, 1])), k
+        assert np.all(muscle[:, 1] < np.interp(muscle[:, 0], bone[:, 0], bone[:, 1])), k
         np.testing.assert_array_equal(muscle[0], muscle[-1])  # closed
 
 
@@ -118,3 +119,29 @@ def test_the_bundled_build_lists_it_beside_the_procedural_cases(tmp_path, monkey
     assert CASE_ID in index["cases"] and index["real_cases"][CASE_ID] == content_hash(CASE_DIR)
     assert build.build_all(out, progress=False)["real_cached"] == [CASE_ID]
     assert build.ensure_bundled(out, progress=False) == [out / CASE_ID]
+
+
+def test_it_is_the_studios_output(case):
+    """Structures, targets and teaching texts are the authored document's; the outlines on
+    its keyframes are the ones drawn (on the kept frames: every other one), the frames
+    between are blended, and provenance says so."""
+    a = authored()
+    doc = a["document"]
+    assert [s.name for s in case.structures] == [s["name"] for s in doc["structures"]]
+    assert [t.as_dict() for t in case.targets] == doc["targets"]
+    assert case.teaching.reading == doc["teaching"]["reading"]
+    kept = case.provenance["kept_frames"]
+    for name, keys in doc["keyframes"].items():
+        assert len(keys) >= 2, name  # drawn on a few frames, not every one
+        for frame, lines in keys.items():
+            np.testing.assert_allclose(case.polygons[kept.index(int(frame))][name][0], lines[0])
+        assert case.provenance["authoring"]["keyframes"][name] == sorted(
+            kept.index(int(f)) for f in keys
+        )
+
+
+def test_a_keyframe_on_a_frame_that_is_not_kept_is_refused():
+    doc = authored()["document"]
+    odd = {**doc, "keyframes": {BONE: {"3": doc["keyframes"][BONE]["0"]}}}
+    with pytest.raises(CaseError, match=r"frames \[3\] are not kept"):
+        on_kept_frames(odd, np.arange(0, 21, 2))

@@ -279,6 +279,13 @@ def author_state(session, library, saved) -> dict:
             "mm_per_px": base.probe.mm_per_px,
         },
         "has_volume": base.volume is not None,
+        # what Place on body was last given (the form shows it), None before
+        "placement": {
+            k: v
+            for k, v in (base.provenance or {}).get("placement", {}).items()
+            if k != "anatomical_from_recording"
+        }
+        or None,
         "problems": session.problems(),
         "version": session.version,
         "dirty": session.dirty,

@@ -156,7 +156,7 @@ function renderCase(body: HTMLElement, s: AuthorSession, state: AuthorState, hoo
   );
   const sweep = select(
     state.sweeps.map((w) => [w, `the probe moved ${w}ly`]),
-    state.sweeps[0],
+    s.placement && state.sweeps.includes(s.placement.sweep) ? s.placement.sweep : state.sweeps[0],
     () => {},
     "place-sweep",
   );

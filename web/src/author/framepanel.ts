@@ -91,11 +91,15 @@ export class FramePanel {
     this.draw();
   }
 
-  /** Closes the outline being drawn and hands it over (at least three points). */
-  finishDrawing(): void {
+  /** Hands the outline being drawn over: closed (at least three points, the first repeated
+   *  at the end), or left open as a line (at least two points: a bone surface, a fascia). */
+  finishDrawing(closed = true): void {
     const pts = this.drawing;
     this.drawing = null;
-    if (pts && pts.length >= 3 && this.selected) this.onOutline(this.selected, [[...pts, pts[0]]]);
+    if (pts && this.selected) {
+      if (closed && pts.length >= 3) this.onOutline(this.selected, [[...pts, pts[0]]]);
+      else if (!closed && pts.length >= 2) this.onOutline(this.selected, [pts]);
+    }
     this.draw();
   }
 
@@ -178,10 +182,12 @@ export class FramePanel {
         ctx.beginPath();
         line.forEach((p, i) => (i ? ctx.lineTo(p[0], p[1]) : ctx.moveTo(p[0], p[1])));
         ctx.stroke();
+        // a blended outline has many points (resampled): smaller handles keep the image readable
+        const hs = o.contour.keyframe ? 2.5 * lw : lw;
         if (sel)
           for (const p of line) {
             ctx.fillStyle = o.colour;
-            ctx.fillRect(p[0] - 2.5 * lw, p[1] - 2.5 * lw, 5 * lw, 5 * lw);
+            ctx.fillRect(p[0] - hs, p[1] - hs, 2 * hs, 2 * hs);
           }
       }
     }

@@ -246,11 +246,13 @@ function setDrawing(on: boolean): void {
   if (on) frames.startDrawing();
   else frames.cancelDrawing();
   drawBtn.classList.toggle("on", on);
+  byId("btn-end-line").classList.toggle("hidden", !on);
   byId("draw-hint").textContent = on
-    ? "click the outline's points · click the first point or press Enter to close · Esc cancels"
+    ? "click the points · the first point again or Enter closes an outline · End line (Shift+Enter) leaves a line open · Esc cancels"
     : "drag a point of the selected outline to move it";
 }
 drawBtn.addEventListener("click", () => setDrawing(!frames.drawing));
+byId("btn-end-line").addEventListener("click", () => frames.finishDrawing(false));
 byId("btn-clear-key").addEventListener("click", () => {
   if (page.structure) void edit({ op: "set_keyframe", structure: page.structure, frame: page.frame, polylines: [] });
 });
@@ -277,8 +279,8 @@ byId("btn-probe-frame").addEventListener("click", () => {
   void showFrame(best);
 });
 const origFinish = frames.finishDrawing.bind(frames);
-frames.finishDrawing = () => {
-  origFinish();
+frames.finishDrawing = (closed = true) => {
+  origFinish(closed);
   setDrawing(false);
 };
 
@@ -373,7 +375,7 @@ addEventListener("keydown", (e) => {
     return;
   }
   if (typing || mod) return;
-  if (e.key === "Enter" && frames.drawing) frames.finishDrawing();
+  if (e.key === "Enter" && frames.drawing) frames.finishDrawing(!e.shiftKey);
   else if (e.key === "Escape" && frames.drawing) setDrawing(false);
   const step = e.shiftKey ? 3 : 1;
   const moves: Record<string, [number, number]> = {

@@ -470,6 +470,8 @@ export interface AuthorSession {
   pad: AuthorRange;
   probe: CaseProbe;
   has_volume: boolean;
+  /** what Place on body was last given, null before it */
+  placement: { region: string; side: string; sweep: string } | null;
   problems: AuthorProblem[];
   version: number;
   dirty: boolean;
