@@ -256,13 +256,22 @@ test("a line left open (End line, Shift+Enter): a fascia or bone surface is not 
   await goFrame(18);
   await page.click("[data-testid=draw]");
   assert.ok(await page.isVisible("[data-testid=end-line]"), "no End line button while drawing");
-  for (const p of [[0.1, 0.12], [0.5, 0.1], [0.9, 0.12]]) await clickAt(p);
+  for (const p of [
+    [0.1, 0.12],
+    [0.5, 0.1],
+    [0.9, 0.12],
+  ])
+    await clickAt(p);
   await page.click("[data-testid=end-line]");
   await idle();
   assert.equal(await page.isVisible("[data-testid=end-line]"), false);
   await goFrame(20);
   await page.click("[data-testid=draw]");
-  for (const p of [[0.1, 0.14], [0.9, 0.13]]) await clickAt(p);
+  for (const p of [
+    [0.1, 0.14],
+    [0.9, 0.13],
+  ])
+    await clickAt(p);
   await page.keyboard.press("Shift+Enter");
   await idle();
   const keys = (await studio()).doc.keyframes["fascia line"];
