@@ -9,6 +9,7 @@ import aiohttp
 import pytest
 
 from husp.cases import load_case
+from tests.conftest import require_shared
 from tests.server_helpers import running_server
 
 pytestmark = pytest.mark.timeout(60)
@@ -114,3 +115,29 @@ async def test_a_shared_case_file_is_imported_into_the_library_and_opened(tmp_pa
             ).json()
             r = await s.post(f"{base}/api/author/import", json=up)
             assert r.status == 422 and "in the library already" in (await r.json())["error"]
+
+
+async def test_an_imported_recording_names_its_files_not_the_uploads_folder(tmp_path, tiny_library):
+    """The case's provenance names the recording and the calibration the author gave, not
+    the studio's temporary uploads (gone when it stops)."""
+    plus = require_shared("data", "plus")
+    files = {
+        "rec": plus / "TestImages" / "BoneUltrasound_L14.igs.mha",
+        "cfg": plus / "ConfigFiles" / "BoneUltrasound_L14_config.xml",
+    }
+    async with running_server(tmp_path, tiny_library, authoring=True) as (base, _hub):
+        async with aiohttp.ClientSession() as s:
+            up = {}
+            for k, p in files.items():
+                r = await s.post(f"{base}/api/author/upload?name={p.name}", data=p.read_bytes())
+                up[k] = (await r.json())["upload"]
+            r = await s.post(
+                f"{base}/api/author/import", json={"upload": up["rec"], "config": up["cfg"]}
+            )
+            assert r.status == 200, await r.text()
+            r = await s.post(f"{base}/api/author/save")
+            assert r.status == 200, await r.text()
+            saved = (await r.json())["session"]["saved"]
+    prov = load_case(saved).provenance
+    assert prov["source"] == "BoneUltrasound_L14.igs.mha"
+    assert prov["config"] == "BoneUltrasound_L14_config.xml"

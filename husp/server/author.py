@@ -211,6 +211,10 @@ async def author_import(request: web.Request) -> web.Response:
                 source, case = await _run(_import_case, path, studio.library)
             else:
                 case = await _run(_import_recording, path, reference, config)
+                # the uploads' folder goes when the studio stops: the case names the files
+                for key, given in (("source", path), ("config", config)):
+                    if given is not None and case.provenance.get(key):
+                        case.provenance[key] = given.name
         except CaseError as e:
             return _bad(f"{path.name} cannot be imported: {e}", 422)
         except (OSError, ValueError) as e:

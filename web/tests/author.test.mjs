@@ -144,7 +144,7 @@ test("two structures, outlined on keyframes; the frames between are blended; cop
   await idle();
   await page.click("[data-testid=add-structure]");
   await idle();
-  const names = page.locator("[data-testid=structure-card] input[type=text]");
+  const names = page.locator("[data-testid=structure-card] input[data-key$='.name']");
   await names.nth(0).fill("bone surface");
   await names.nth(0).press("Enter");
   await idle();
@@ -230,59 +230,69 @@ test("two structures, outlined on keyframes; the frames between are blended; cop
   await page.screenshot({ path: join(SHOTS, "author-outlines.png") });
 });
 
-test("a line left open (End line, Shift+Enter): a fascia or bone surface is not a closed outline", { skip }, async () => {
-  await tab("structures");
-  await page.click("[data-testid=add-structure]");
-  await idle();
-  const names = page.locator("[data-testid=structure-card] input[type=text]");
-  await names.nth(2).fill("fascia line");
-  await names.nth(2).press("Enter");
-  await idle();
-  await page.locator("[data-testid=select-structure]").nth(2).click();
-  const { width, height } = (await studio()).frames;
-  const clickAt = async ([u, v]) => {
-    const xy = await page.evaluate(
-      ([c, r]) => {
-        const cv = document.querySelector("[data-testid=frame-canvas]");
-        const b = cv.getBoundingClientRect();
-        const s = Math.min(b.width / cv.width, b.height / cv.height);
-        return [b.left + (b.width - cv.width * s) / 2 + c * s, b.top + (b.height - cv.height * s) / 2 + r * s];
-      },
-      [u * width, v * height],
-    );
-    await page.mouse.click(xy[0], xy[1]);
-  };
-  // frames 18 and 20, away from the target's frame 9 (the trainee's test sees two outlines)
-  await goFrame(18);
-  await page.click("[data-testid=draw]");
-  assert.ok(await page.isVisible("[data-testid=end-line]"), "no End line button while drawing");
-  for (const p of [
-    [0.1, 0.12],
-    [0.5, 0.1],
-    [0.9, 0.12],
-  ])
-    await clickAt(p);
-  await page.click("[data-testid=end-line]");
-  await idle();
-  assert.equal(await page.isVisible("[data-testid=end-line]"), false);
-  await goFrame(20);
-  await page.click("[data-testid=draw]");
-  for (const p of [
-    [0.1, 0.14],
-    [0.9, 0.13],
-  ])
-    await clickAt(p);
-  await page.keyboard.press("Shift+Enter");
-  await idle();
-  const keys = (await studio()).doc.keyframes["fascia line"];
-  assert.deepEqual(Object.keys(keys).sort(), ["18", "20"]);
-  assert.equal(keys["18"][0].length, 3, JSON.stringify(keys["18"]));
-  assert.equal(keys["20"][0].length, 2, JSON.stringify(keys["20"]));
-  await goFrame(19);
-  const blended = await until("the blended line", () => page.evaluate(() => window.huspFrame.outlineOf("fascia line")?.contour));
-  const l = blended.polylines[0];
-  assert.ok(Math.hypot(l[0][0] - l[l.length - 1][0], l[0][1] - l[l.length - 1][1]) > width / 2, "the blended line was closed");
-});
+test(
+  "a structure described, and a line left open (End line, Shift+Enter): a fascia or bone surface is not a closed outline",
+  { skip },
+  async () => {
+    await tab("structures");
+    await page.click("[data-testid=add-structure]");
+    await idle();
+    const names = page.locator("[data-testid=structure-card] input[data-key$='.name']");
+    await names.nth(2).fill("fascia line");
+    await names.nth(2).press("Enter");
+    await idle();
+    // what it is, for the trainee: the structure's description
+    const about = page.locator("[data-testid=structure-card] input[data-key$='.description']").nth(2);
+    await about.fill("The sheath over the muscle.");
+    await about.press("Enter");
+    await idle();
+    assert.equal((await studio()).doc.structures[2].description, "The sheath over the muscle.");
+    await page.locator("[data-testid=select-structure]").nth(2).click();
+    const { width, height } = (await studio()).frames;
+    const clickAt = async ([u, v]) => {
+      const xy = await page.evaluate(
+        ([c, r]) => {
+          const cv = document.querySelector("[data-testid=frame-canvas]");
+          const b = cv.getBoundingClientRect();
+          const s = Math.min(b.width / cv.width, b.height / cv.height);
+          return [b.left + (b.width - cv.width * s) / 2 + c * s, b.top + (b.height - cv.height * s) / 2 + r * s];
+        },
+        [u * width, v * height],
+      );
+      await page.mouse.click(xy[0], xy[1]);
+    };
+    // frames 18 and 20, away from the target's frame 9 (the trainee's test sees two outlines)
+    await goFrame(18);
+    await page.click("[data-testid=draw]");
+    assert.ok(await page.isVisible("[data-testid=end-line]"), "no End line button while drawing");
+    for (const p of [
+      [0.1, 0.12],
+      [0.5, 0.1],
+      [0.9, 0.12],
+    ])
+      await clickAt(p);
+    await page.click("[data-testid=end-line]");
+    await idle();
+    assert.equal(await page.isVisible("[data-testid=end-line]"), false);
+    await goFrame(20);
+    await page.click("[data-testid=draw]");
+    for (const p of [
+      [0.1, 0.14],
+      [0.9, 0.13],
+    ])
+      await clickAt(p);
+    await page.keyboard.press("Shift+Enter");
+    await idle();
+    const keys = (await studio()).doc.keyframes["fascia line"];
+    assert.deepEqual(Object.keys(keys).sort(), ["18", "20"]);
+    assert.equal(keys["18"][0].length, 3, JSON.stringify(keys["18"]));
+    assert.equal(keys["20"][0].length, 2, JSON.stringify(keys["20"]));
+    await goFrame(19);
+    const blended = await until("the blended line", () => page.evaluate(() => window.huspFrame.outlineOf("fascia line")?.contour));
+    const l = blended.polylines[0];
+    assert.ok(Math.hypot(l[0][0] - l[l.length - 1][0], l[0][1] - l[l.length - 1][1]) > width / 2, "the blended line was closed");
+  },
+);
 
 test("a target set with the probe: its zone on the pad, tolerances, a bad value's message next to it, undo", { skip }, async () => {
   const s = await studio();

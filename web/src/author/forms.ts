@@ -225,6 +225,14 @@ function renderStructures(body: HTMLElement, s: AuthorSession, state: AuthorStat
       ),
       h("div", "muted small", keys.length ? `keyframes ◆ on frames ${keys.map((k) => k + 1).join(", ")}` : "no outline yet"),
     );
+    const about = text(
+      st.description ?? "",
+      (v) => hooks.edit({ op: "update_structure", index: i, description: v }),
+      `structures.${i}.description`,
+    );
+    about.dataset.field = `structures[${i}].description`;
+    about.placeholder = "what it is, in a few words (the trainee reads it)";
+    card.append(about);
     body.append(card);
   });
   body.append(
