@@ -15,6 +15,7 @@ from pathlib import Path
 import aiohttp
 import pytest
 
+from husp.assess.course import load_course
 from husp.paths import firmware_build_dir
 from husp.server.frames import decode_frame
 from tests.server_helpers import running_server
@@ -176,9 +177,11 @@ PAGE_SAMPLES = {
         "trainee": "ana",
         "target": None,
         "hold_s": 2.0,
+        "step": None,
     },  # fmt: skip
     "exercise_declare": {"type": "exercise_declare"},
-    "exercise_answer": {"type": "exercise_answer", "col": 3, "row": 4},  # after it ended: ignored
+    # after it ended: ignored
+    "exercise_answer": {"type": "exercise_answer", "col": 3, "row": 4, "structure": "nerve"},
     "exercise_stop": {"type": "exercise_stop"},
 }
 
@@ -210,7 +213,8 @@ async def collect(url: str) -> dict[str, dict]:
             got["frame"] = await receive(
                 ws, of_type("frame", c=lambda m: m.get("contours") and m["target"]["box"])
             )
-            start = {**PAGE_SAMPLES["exercise_start"], "mode": "exam"}
+            # the served course's one step: find the view at t1, exam
+            start = {**PAGE_SAMPLES["exercise_start"], "mode": "exam", "step": 0}
             await ws.send_str(json.dumps(start))
             await ws.send_str(json.dumps(PAGE_SAMPLES["exercise_declare"]))
             got["exercise"] = await receive(
@@ -222,6 +226,8 @@ async def collect(url: str) -> dict[str, dict]:
             got["AttemptsAnswer"] = await r.json()
         async with s.get(url + f"/api/attempts/{got['exercise']['attempt']}") as r:
             got["AttemptDetail"] = await r.json()
+        async with s.get(url + "/api/course?trainee=ana") as r:
+            got["CourseAnswer"] = await r.json()
     return got
 
 
@@ -238,7 +244,13 @@ def check_all(got: dict[str, dict]) -> list[str]:
 
 async def test_every_server_message_matches_messages_ts(tmp_path, tiny_library):
     async def go():
-        async with running_server(tmp_path, cases=tiny_library) as (url, _):
+        async with running_server(tmp_path, cases=tiny_library) as (url, hub):
+            course = tmp_path / "course.toml"
+            course.write_text(
+                '[[step]]\ncase = "tiny"\ntarget = "t1"\nmode = "exam"\n'
+                'standard = { metric = "score", cut = 50, lower_is_better = false }\n'
+            )
+            hub.course = load_course(course)
             return await collect(url)
 
     got = await go()

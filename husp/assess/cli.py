@@ -6,6 +6,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from husp.assess.db import EXERCISES
+
 SCORE = "score"
 
 
@@ -20,7 +22,7 @@ def register(sub) -> None:
         q.add_argument("--experts", help="the expert group: trainee names, comma-separated")
         q.add_argument("--novices", help="the novice group: trainee names, comma-separated")
         q.add_argument("--case", default=None, help="only this case's attempts")
-        q.add_argument("--exercise", default=None, choices=("find_view", "identify"))
+        q.add_argument("--exercise", default=None, choices=EXERCISES)
         if synthetic:
             q.add_argument(
                 "--synthetic",

@@ -37,6 +37,13 @@ class Standard:
             return False
         return v <= self.cut if self.lower_is_better else v >= self.cut
 
+    def describe(self) -> str:
+        """The standard in words, as the app and the CLI show it."""
+        if self.metric is None:
+            return "the exercise's own verdict"
+        side = "≤" if self.lower_is_better else "≥"
+        return f"passed and {self.metric} {side} {self.cut:g}"
+
 
 @dataclass(frozen=True)
 class Step:
@@ -62,15 +69,17 @@ class Course:
 
     def progress(self, attempts: list[dict]) -> list[dict]:
         """Per step for one trainee's attempts (oldest first): attempts, passed, mastered,
-        unlocked."""
+        unlocked, and each attempt's (id, verdict under the step's standard)."""
         out = []
         unlocked = True
         for step in self.steps:
             mine = step.attempts_of(attempts)
             verdicts = [step.standard.passes(a) for a in mine]
             mastered = len(verdicts) >= MASTERY_RUN and all(verdicts[-MASTERY_RUN:])
+            ids = [a.get("id") for a in mine]
             out.append({"step": step, "attempts": len(mine), "passed": sum(verdicts),
-                        "mastered": mastered, "unlocked": unlocked})  # fmt: skip
+                        "mastered": mastered, "unlocked": unlocked,
+                        "verdicts": list(zip(ids, verdicts, strict=True))})  # fmt: skip
             unlocked = unlocked and mastered
         return out
 

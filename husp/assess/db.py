@@ -51,7 +51,7 @@ MIGRATIONS: list[str] = [
 ]
 SCHEMA_VERSION = len(MIGRATIONS)
 
-EXERCISES = ("find_view", "identify")
+EXERCISES = ("find_view", "identify", "name_structure")
 MODES = ("practice", "exam")
 NAME_MAX = 64
 TRACK_FIELDS = ("t_s", "x_mm", "y_mm", "roll_deg", "pitch_deg", "yaw_deg")

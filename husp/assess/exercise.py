@@ -7,6 +7,9 @@ feeds it from a page's frames and stores what it returns.
   the attempt is judged then, passed when the target is green at that moment.
 - identify: the app names a structure; the trainee clicks it on the image. Passed when the
   label under the click is the structure named.
+- name_structure: the app highlights a structure; the trainee names it from the case's
+  structures (`choices`). Passed when the name is the structure highlighted.
+- an attempt whose page closes before it ends is kept, abandoned (never passed).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from husp.cases.geometry import ProbePose
 #: an attempt that runs this long without ending is ended (not passed)
 MAX_ATTEMPT_S = 600.0
 MAX_POSES = int(MAX_ATTEMPT_S * 250)
+#: the exercises that ask for a structure and take an answer
+ASKING = ("identify", "name_structure")
 FIELDS = ("x_mm", "y_mm", "roll_deg", "pitch_deg", "yaw_deg")
 
 
@@ -39,7 +44,9 @@ class ExerciseRun:
     exercise: str
     mode: str
     hold_s: float = metrics.DEFAULT_HOLD_S
-    question: str | None = None  # identify: the structure to click
+    question: str | None = None  # identify: the structure to click; name_structure: to name
+    choices: tuple[str, ...] = ()  # name_structure: the names offered
+    step: int | None = None  # the course step this attempt is at (husp serve --course)
     t0: float | None = None
     rows: list[dict] = field(default_factory=list)
     events: list[dict] = field(default_factory=list)
@@ -57,8 +64,10 @@ class ExerciseRun:
             raise ExerciseError(f"'mode' must be one of {MODES}")
         if not (isinstance(self.hold_s, int | float) and 0 < self.hold_s <= 60):
             raise ExerciseError("'hold_s' must be a number of seconds in (0, 60]")
-        if self.exercise == "identify" and not self.question:
-            raise ExerciseError("identify needs a structure to ask for")
+        if self.exercise in ASKING and not self.question:
+            raise ExerciseError(f"{self.exercise} needs a structure to ask for")
+        if self.exercise == "name_structure" and self.question not in self.choices:
+            raise ExerciseError("name_structure offers the structure asked among its choices")
 
     def _t(self, t_ns: int) -> float:
         if self.t0 is None:
@@ -114,9 +123,10 @@ class ExerciseRun:
         self.done = True
 
     def answer_with(self, t_ns: int, structure: str | None) -> None:
-        """Identify: the structure under the trainee's click (None: none there)."""
-        if self.exercise != "identify":
-            raise ExerciseError("only identify takes an answer")
+        """Identify: the structure under the trainee's click (None: none there);
+        name_structure: the name she chose."""
+        if self.exercise not in ASKING:
+            raise ExerciseError("only identify and name_structure take an answer")
         self.answer, self.t_answer = structure, self._t(t_ns)
         self.events.append({"t_s": self.t_answer, "event": "answer", "structure": structure})
         self.done = True
@@ -124,6 +134,11 @@ class ExerciseRun:
     def stop(self, t_ns: int) -> None:
         """The trainee gave up (or left): judged as it stands, never passed."""
         self.events.append({"t_s": self._t(t_ns), "event": "stopped"})
+        self.done = True
+
+    def abandon(self, t_ns: int) -> None:
+        """The page closed (or reloaded) before the attempt ended: kept, never passed."""
+        self.events.append({"t_s": self._t(t_ns), "event": "abandoned"})
         self.done = True
 
     def track(self) -> PoseTrack:
@@ -135,19 +150,19 @@ class ExerciseRun:
             raise ExerciseError("the attempt saw no pose")
         track = self.track()
         ident = None
-        if self.exercise == "identify":
+        if self.exercise in ASKING:
             ident = metrics.Identification(self.question, self.answer, 0.0, self.t_answer)
         m = metrics.compute(track, self.target_pose, self.hold_s, ident)
         ended = {e["event"] for e in self.events}
-        if self.exercise == "identify":
-            passed = bool(m.identification_correct)
+        if self.exercise in ASKING:
+            passed = bool(m.identification_correct) and "abandoned" not in ended
             score = 100.0 if passed else 0.0
         else:
             if self.mode == "exam":
                 passed = "declared" in ended and track.state is not None and track.state[-1] == "at"
             else:
                 passed = m.time_to_held_green_s is not None
-            passed = passed and "stopped" not in ended and "timeout" not in ended
+            passed = passed and not ended & {"stopped", "timeout", "abandoned"}
             score = find_view_score(passed, track, self.target_pose, m.path_length_mm)
         return Attempt(
             trainee=self.trainee,
@@ -157,13 +172,19 @@ class ExerciseRun:
             mode=self.mode,
             track=self.rows,
             metrics={k: (None if v is None else float(v)) for k, v in m.as_dict().items()},
-            events=[{"event": "question", "structure": self.question}] + self.events
-            if self.question
-            else self.events,
+            events=self._question_event() + self.events,
             passed=passed,
             score=score,
             started_at=self.started_at,
         )
+
+    def _question_event(self) -> list[dict]:
+        if not self.question:
+            return []
+        q = {"event": "question", "structure": self.question}
+        if self.choices:
+            q["choices"] = list(self.choices)
+        return [q]
 
 
 def find_view_score(passed: bool, track: PoseTrack, target: ProbePose, path_mm: float) -> float:

@@ -18,6 +18,7 @@ from husp.assess.plots import learning_curve_png
 CURVES = {
     "find_view": ("score", "duration_s", "path_length_mm", "dimensionless_jerk"),
     "identify": ("score", "response_time_s"),
+    "name_structure": ("score", "response_time_s"),
 }
 
 

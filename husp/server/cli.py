@@ -38,6 +38,7 @@ def run_server(
     loopback_only: bool = True,
     authoring: bool = False,
     db: Path | None = None,
+    course: Path | None = None,
 ) -> int:
     from aiohttp import web
 
@@ -51,6 +52,14 @@ def run_server(
     except (ValueError, OSError) as e:
         print(f"husp serve: --probe {probe}: {e}", file=sys.stderr)
         return 2
+    if course is not None:  # a bad course file is refused before anything starts
+        from husp.assess.course import CourseError, load_course
+
+        try:
+            followed = load_course(course)
+        except CourseError as e:
+            print(f"husp serve: --course: {e}", file=sys.stderr)
+            return 2
     # Bind before anything starts (a virtual probe's huspd among them): a port in use is
     # a clear message and an exit, with nothing left behind.
     try:
@@ -61,6 +70,8 @@ def run_server(
     hub = Hub(library, factory, probe, recordings)
     if db is not None:
         hub.history_path = db
+    if course is not None:
+        hub.course = followed
     studio = None
     if authoring:
         from husp.server.author import Studio
@@ -119,6 +130,7 @@ def _serve(args: argparse.Namespace) -> int:
         motion=args.motion,
         loopback_only=not args.i_know,
         db=Path(args.db) if args.db else None,
+        course=Path(args.course) if args.course else None,
     )
 
 
@@ -245,6 +257,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="allow --host other than loopback, and Host names other than loopback ones "
         "(the app has no authentication: only on a network you trust)",
+    )
+    p.add_argument(
+        "--course",
+        default=None,
+        metavar="FILE",
+        help="a course file (TOML, docs/assessment.md §7): the exercise panel follows its "
+        "steps, each unlocked once the one before it is mastered",
     )
     p.set_defaults(func=_serve)
 

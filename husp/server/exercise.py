@@ -15,7 +15,7 @@ from aiohttp import web
 
 from husp.assess.db import History, HistoryError, check_trainee_name
 from husp.assess.exercise import ExerciseError, ExerciseRun
-from husp.server import shapes
+from husp.server import course, shapes
 from husp.server.middleware import json_response
 
 log = logging.getLogger("husp.server.exercise")
@@ -41,13 +41,15 @@ async def in_history(hub, fn):
     return await asyncio.get_running_loop().run_in_executor(None, work)
 
 
-def _question(live, target) -> str:
+def _question(live, target, pose=None, exercise="identify") -> str:
     """The structure an identify attempt asks for: the target's first required structure
-    in the image at the target, else the structure that covers most of that image."""
+    in the image at the target, else the structure that covers most of that image. For
+    name_structure, the same in the image at `pose` (where the probe is: the structure is
+    highlighted on the image the trainee sees)."""
     engine, case = live.engine, live.case
     if case.labels is None:
-        raise ExerciseError("this case has no label volume: identify cannot be scored")
-    img = engine.render(target.pose)
+        raise ExerciseError(f"this case has no label volume: {exercise} cannot be scored")
+    img = engine.render(target.pose if pose is None else pose)
     h, w = img.pixels.shape
     lab = engine.label_image(img.image_to_recording, w, h)
     by_label = {s.label: s.name for s in case.structures if s.label is not None}
@@ -56,7 +58,8 @@ def _question(live, target) -> str:
         if name in present:
             return name
     if not present:
-        raise ExerciseError(f"no structure in the image at target {target.id!r}")
+        where = f"at target {target.id!r}" if pose is None else "here: move onto the target"
+        raise ExerciseError(f"no structure in the image {where}")
     counts = {by_label[int(v)]: int(np.sum(lab == v)) for v in np.unique(lab) if int(v) in by_label}
     return max(sorted(counts), key=lambda n: counts[n])
 
@@ -91,20 +94,36 @@ async def on_exercise_start(page, msg: dict) -> None:
     want = msg.get("target")
     if want is not None and not isinstance(want, str):
         raise ExerciseMessageError("'target' must be a target id or null")
+    loop = asyncio.get_running_loop()
+    try:  # a course decides the target, exercise and mode, and whether the step is open
+        at_step = await in_history(
+            page.hub,
+            lambda h: course.step_to_start(page.hub.course, h, page.case_id, msg, trainee),
+        )
+    except course.CourseMessageError as e:
+        raise ExerciseMessageError(str(e)) from None
+    if at_step is not None:
+        step = at_step[1]
+        msg = {**msg, "target": step.target, "exercise": step.exercise, "mode": step.mode}
+        want = step.target
     live = await page.hub.library.open(page.case_id)
     targets = {t.id: t for t in live.case.targets}
     target = targets.get(want or page.target_id or "")
     if target is None:
         raise ExerciseMessageError(f"no target {msg.get('target')!r} in case {page.case_id!r}")
     hold = _num(msg, "hold_s", 0.1, 60) if "hold_s" in msg else 2.0
-    question = None
-    loop = asyncio.get_running_loop()
+    question, choices = None, ()
+    kind = msg.get("exercise")
     try:
-        if msg.get("exercise") == "identify":
+        if kind == "identify":
             question = await loop.run_in_executor(None, _question, live, target)
+        elif kind == "name_structure":
+            here = page.hub.slot.pose
+            question = await loop.run_in_executor(None, _question, live, target, here, kind)
+            choices = tuple(sorted(s.name for s in live.case.structures))
         run = ExerciseRun(
-            trainee, page.case_id, target.id, target.pose, msg.get("exercise"),
-            msg.get("mode"), hold, question,
+            trainee, page.case_id, target.id, target.pose, kind, msg.get("mode"), hold,
+            question, choices, None if at_step is None else at_step[0],
         )  # fmt: skip
     except ExerciseError as e:
         raise ExerciseMessageError(str(e)) from None
@@ -144,11 +163,22 @@ async def on_exercise_declare(page, msg: dict) -> None:
 
 
 async def on_exercise_answer(page, msg: dict) -> None:
+    """Identify: the click's image pixel (`col`, `row`); name_structure: the `structure`
+    chosen, one of the attempt's choices."""
+    run = page.run
+    if run is not None and run.exercise == "name_structure":
+        name = msg.get("structure")
+        if not isinstance(name, str) or name not in run.choices:
+            raise ExerciseMessageError("'structure' must be one of the choices offered")
+        _running(page)
+        run.answer_with(time.monotonic_ns(), name)
+        await finish(page)
+        return
     col, row = _num(msg, "col", -1e4, 1e4), _num(msg, "row", -1e4, 1e4)
     if (run := _running(page)) is None:
         return
     if run.exercise != "identify":
-        raise ExerciseMessageError("only identify takes an answer")
+        raise ExerciseMessageError("only identify and name_structure take an answer")
     pose = page.hub.slot.pose
     live = page.hub.library.get(page.case_id)
     loop = asyncio.get_running_loop()
@@ -162,6 +192,21 @@ async def on_exercise_stop(page, msg: dict) -> None:
         return
     run.stop(time.monotonic_ns())
     await finish(page)
+
+
+async def abandon(page) -> None:
+    """The page closed (or reloaded) with an attempt running: it is kept, abandoned."""
+    if page.run is None:
+        return
+    _running(page)
+    page.run.abandon(time.monotonic_ns())
+    await finish(page, tell=False)  # the page is gone
+
+
+def highlighting(page) -> bool:
+    """A name_structure attempt runs: its frames carry the contours, so the page can
+    highlight the structure to name."""
+    return page.run is not None and page.run.exercise == "name_structure"
 
 
 def feed(page, pose, target: dict | None) -> bool:
@@ -178,7 +223,7 @@ async def tick(page) -> None:
         await finish(page)
 
 
-async def finish(page) -> None:
+async def finish(page, tell: bool = True) -> None:
     """Judge the page's attempt, store it, tell the page (the score and the attempt's id)."""
     run, page.run = page.run, None
     if run is None:
@@ -186,14 +231,19 @@ async def finish(page) -> None:
     try:
         attempt = run.result()
     except ExerciseError as e:
-        await page.send_json(shapes.error(f"attempt not stored: {e}"))
+        if tell:
+            await page.send_json(shapes.error(f"attempt not stored: {e}"))
         return
     try:
         await in_history(page.hub, lambda h: h.add_attempt(attempt))
     except HistoryError as e:
         log.error("attempt not stored: %s", e)
-        await page.send_json(shapes.error(f"attempt not stored: {e}"))
-    await page.send_json(shapes.exercise(run, "done", attempt))
+        if tell:
+            await page.send_json(shapes.error(f"attempt not stored: {e}"))
+    if not tell:
+        return
+    verdict = course.step_passed(page.hub, run.step, attempt)
+    await page.send_json(shapes.exercise(run, "done", attempt, verdict))
 
 
 HANDLERS = {

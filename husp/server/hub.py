@@ -54,6 +54,7 @@ class Hub:
         self.recordings_dir = Path(recordings_dir)
         #: the trainees' history (husp/assess/db.py): `husp serve --db FILE`
         self.history_path: Path = default_db_path()
+        self.course = None  # the course the app follows (husp serve --course), or None
         self.recorder: Recorder | None = None
         #: the page that started the recording: its target's state changes are logged
         self.recording_page = None

@@ -88,8 +88,9 @@ class Page:
                 del self.sent[min(self.sent)]
             if self.case_id is not None:
                 try:
+                    contours = self.contours or exercise.highlighting(self)
                     data, target = await self.hub.render_frame(
-                        self.case_id, pose, self.contours, self.encoding, self.target_id
+                        self.case_id, pose, contours, self.encoding, self.target_id
                     )
                     self.log_target(pose, target)
                     if exercise.feed(self, pose, target):
@@ -347,4 +348,8 @@ async def serve_page(request: web.Request) -> web.StreamResponse:
     finally:
         sender.cancel()
         hub.clients.discard(client)
+        try:  # an attempt still running is kept, abandoned
+            await exercise.abandon(client)
+        except Exception:
+            log.exception("the abandoned attempt of %s was not stored", client.peer)
     return ws

@@ -7,7 +7,7 @@ from pathlib import Path
 from aiohttp import web
 
 from husp.cases.errors import CaseError
-from husp.server import author, exercise, shapes, source_spec
+from husp.server import author, course, exercise, shapes, source_spec
 from husp.server.hub import Hub
 from husp.server.middleware import json_response
 from husp.server.page import HUB, serve_page
@@ -139,6 +139,7 @@ ROUTES = [
     ("GET", "/api/trainees", exercise.api_trainees),
     ("GET", "/api/attempts", exercise.api_attempts),
     ("GET", "/api/attempts/{id}", exercise.api_attempt),
+    ("GET", "/api/course", course.api_course),
     ("GET", "/{path:.*}", static_handler),
 ]
 

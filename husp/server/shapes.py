@@ -292,18 +292,43 @@ def author_state(session, library, saved) -> dict:
 # --- exercises and the history (husp/server/exercise.py) -------------------------------
 
 
-def exercise(run, state: str, attempt=None) -> dict:
+def exercise(run, state: str, attempt=None, step_passed: bool | None = None) -> dict:
     """An exercise attempt `running` (what it asks) or `done` (judged: score, metrics, id)."""
     out = message(
         "exercise", state=state, exercise=run.exercise, mode=run.mode, case=run.case_id,
         target=run.target_id, trainee=run.trainee, hold_s=run.hold_s, question=run.question,
+        choices=list(run.choices), step=run.step,
     )  # fmt: skip
     if attempt is not None:
         out.update(
             attempt=attempt.id, passed=attempt.passed, score=attempt.score,
-            answer=run.answer, metrics=attempt.metrics,
+            answer=run.answer, metrics=attempt.metrics, step_passed=step_passed,
         )  # fmt: skip
     return out
+
+
+def course(course, rows: list[dict]) -> dict:
+    """GET /api/course: the course's steps with the trainee's standing on each (null when no
+    course is served)."""
+    if course is None:
+        return {"course": None}
+    steps = []
+    for i, p in enumerate(rows):
+        st = p["step"]
+        steps.append({
+            "index": i, "case": st.case, "target": st.target, "exercise": st.exercise,
+            "mode": st.mode, "standard": {
+                "metric": st.standard.metric, "cut": st.standard.cut,
+                "lower_is_better": st.standard.lower_is_better,
+                "text": st.standard.describe(),
+            },
+            "attempts": p["attempts"], "passed": p["passed"], "mastered": p["mastered"],
+            "unlocked": p["unlocked"],
+            "verdicts": [{"attempt": a, "passed": v} for a, v in p["verdicts"]],
+        })  # fmt: skip
+    from husp.assess.course import MASTERY_RUN
+
+    return {"course": {"title": course.title, "mastery_run": MASTERY_RUN, "steps": steps}}
 
 
 def trainees(rows: list[dict]) -> dict:

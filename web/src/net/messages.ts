@@ -177,19 +177,24 @@ export interface ErrorMessage {
   message: string;
 }
 
-/** An exercise attempt: `running` (what it asks: `question` for identify), or `done`, judged
- *  (its id in the history, passed, score 0–100, the metrics of docs/assessment.md). */
+/** An exercise attempt: `running` (what it asks: `question` for identify, the structure to
+ *  highlight for name_structure with its `choices`), or `done`, judged (its id in the history,
+ *  passed, score 0–100, the metrics of docs/assessment.md; at a course step, `step_passed`:
+ *  judged against the step's standard). */
 export interface ExerciseMessage {
   type: "exercise";
   state: "running" | "done";
-  exercise: "find_view" | "identify";
+  exercise: "find_view" | "identify" | "name_structure";
   mode: "practice" | "exam";
   case: string;
   target: string;
   trainee: string;
   hold_s: number;
   question: string | null;
+  choices: string[];
+  step: number | null;
   attempt?: number | null;
+  step_passed?: boolean | null;
   passed?: boolean | null;
   score?: number | null;
   answer?: string | null;
@@ -271,14 +276,16 @@ export interface RecordMessage {
   exercise?: string | null;
 }
 
-/** Start an attempt on the page's case at `target` (null: the page's target). */
+/** Start an attempt on the page's case at `target` (null: the page's target). Under a course,
+ *  `step` (0-based) names the step, whose target, exercise and mode then apply. */
 export interface ExerciseStartMessage {
   type: "exercise_start";
-  exercise: "find_view" | "identify";
+  exercise: "find_view" | "identify" | "name_structure";
   mode: "practice" | "exam";
   trainee: string;
   target: string | null;
   hold_s?: number;
+  step?: number | null;
 }
 
 /** Exam: the trainee says she has the view; the attempt is judged now. */
@@ -286,11 +293,12 @@ export interface ExerciseDeclareMessage {
   type: "exercise_declare";
 }
 
-/** Identify: the click, in image pixels of the image shown. */
+/** Identify: the click, in image pixels of the image shown; name_structure: the name chosen. */
 export interface ExerciseAnswerMessage {
   type: "exercise_answer";
-  col: number;
-  row: number;
+  col?: number;
+  row?: number;
+  structure?: string;
 }
 
 export interface ExerciseStopMessage {
@@ -530,7 +538,7 @@ export interface AttemptSummary {
   trainee: string;
   case: string;
   target: string;
-  exercise: "find_view" | "identify";
+  exercise: "find_view" | "identify" | "name_structure";
   mode: "practice" | "exam";
   started_at: number;
   passed: boolean | null;
@@ -542,4 +550,47 @@ export interface AttemptSummary {
 export interface AttemptDetail extends AttemptSummary {
   track: Record<string, number | string | boolean>[];
   events: Record<string, unknown>[];
+}
+
+/** GET /api/course (?trainee=): the course the app follows (husp serve --course), null when
+ *  none, with the trainee's standing on each step (docs/assessment.md §7–8). */
+export interface CourseAnswer {
+  course: CourseInfo | null;
+}
+
+export interface CourseInfo {
+  title: string;
+  /** a step is mastered when its last this many attempts passed its standard */
+  mastery_run: number;
+  steps: CourseStep[];
+}
+
+export interface CourseStep {
+  /** 0-based, as exercise_start's `step` */
+  index: number;
+  case: string;
+  target: string;
+  exercise: "find_view" | "identify" | "name_structure";
+  mode: "practice" | "exam";
+  standard: CourseStandard;
+  attempts: number;
+  passed: number;
+  mastered: boolean;
+  unlocked: boolean;
+  verdicts: StepVerdict[];
+}
+
+/** The step's pass standard: the exercise's own verdict, and with `metric` also that metric
+ *  (or the score) on the passing side of `cut`. */
+export interface CourseStandard {
+  metric: string | null;
+  cut: number | null;
+  lower_is_better: boolean;
+  text: string;
+}
+
+/** One of the trainee's attempts at the step, judged against the step's standard. */
+export interface StepVerdict {
+  attempt: number;
+  passed: boolean;
 }
