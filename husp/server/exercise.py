@@ -120,7 +120,7 @@ async def on_exercise_start(page, msg: dict) -> None:
         elif kind == "name_structure":
             here = page.hub.slot.pose
             question = await loop.run_in_executor(None, _question, live, target, here, kind)
-            choices = tuple(sorted(s.name for s in live.case.structures))
+            choices = tuple(sorted((s.name for s in live.case.structures), key=str.casefold))
         run = ExerciseRun(
             trainee, page.case_id, target.id, target.pose, kind, msg.get("mode"), hold,
             question, choices, None if at_step is None else at_step[0],

@@ -424,6 +424,11 @@ const exercise = new ExercisePanel({
   caseId: () => state.info?.id ?? null,
   pixelAt: (e) => us.pixelAt(e),
   imageHost: byId("us-host"),
+  openCase: (id, target) => selectCase(id, target),
+  setHighlight: (name) => {
+    us.highlight = name;
+    us.redrawOverlay();
+  },
   setExam: (on) => {
     if (on === state.exam) return;
     if (on) aidsBeforeExam = { box: us.showBox, path: state.showPath, contours: us.showContours };

@@ -2,11 +2,14 @@
 // hardware on a bundled case and a history file of its own; a find-the-view attempt driven by
 // scripted keys, an exam attempt declared with V, an identify attempt answered by clicking
 // the structure named, the scores shown; then a reload finds the attempts in the history and
-// one is replayed in the app.
+// one is replayed in the app. Then a server following a course (--course): two steps on the
+// case, the second locked until the first is passed twice in a row under its standard, and
+// the second a name-the-structure attempt answered from the choices; the progress page
+// draws the step's cut score.
 
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";
-import { mkdtempSync, rmSync } from "node:fs";
+import { mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { launch } from "./browser.mjs";
@@ -41,18 +44,18 @@ after(async () => {
   if (process.exitCode) console.log(logs.join(""));
 });
 
-const press = async (key, n) => {
-  for (let i = 0; i < n; i++) await page.keyboard.press(key);
+const press = async (key, n, p = page) => {
+  for (let i = 0; i < n; i++) await p.keyboard.press(key);
 };
 
 /** Arrow presses (2 mm each) from the pose shown to the page's target. */
-async function slideToTarget() {
+async function slideToTarget(page) {
   const { dx, dy } = await page.evaluate(() => {
     const t = window.husp.info.targets.find((x) => x.id === window.husp.targetId);
     return { dx: t.pose.x_mm - window.husp.pose.x_mm, dy: t.pose.y_mm - window.husp.pose.y_mm };
   });
-  await press(dx > 0 ? "ArrowUp" : "ArrowDown", Math.round(Math.abs(dx) / 2));
-  await press(dy > 0 ? "ArrowRight" : "ArrowLeft", Math.round(Math.abs(dy) / 2));
+  await press(dx > 0 ? "ArrowUp" : "ArrowDown", Math.round(Math.abs(dx) / 2), page);
+  await press(dy > 0 ? "ArrowRight" : "ArrowLeft", Math.round(Math.abs(dy) / 2), page);
 }
 
 async function start(kind, mode) {
@@ -73,7 +76,7 @@ test("find the view with scripted keys: practice ends by itself once held, exam 
   await start("find_view", "practice");
   assert.match(await page.textContent("[data-testid=exercise-prompt]"), /hold it green for 2 s/);
   await page.screenshot({ path: join(SHOTS, "40-exercise-practice.png") });
-  await slideToTarget();
+  await slideToTarget(page);
   await page.waitForFunction(() => window.husp.target?.state === "at", null, { timeout: 10000 });
   const text = await result(); // held 2 s: judged without another key
   assert.match(text, /^Passed — score (\d+(\.\d)?)$/);
@@ -93,7 +96,7 @@ test("find the view with scripted keys: practice ends by itself once held, exam 
   await page.keyboard.press("b"); // the box cannot be brought back during an exam
   assert.ok(!(await page.evaluate(() => document.querySelector("#btn-box").classList.contains("on"))));
   await page.screenshot({ path: join(SHOTS, "42-exercise-exam.png") });
-  await slideToTarget();
+  await slideToTarget(page);
   await page.waitForFunction(() => window.husp.target?.state === "at", null, { timeout: 10000 });
   await page.keyboard.press("v");
   assert.match(await result(), /^Passed/);
@@ -165,4 +168,104 @@ test("after a reload the attempts are in the history, and one replays in the app
     timeout: 10000,
   });
   await page.screenshot({ path: join(SHOTS, "45-exercise-replay.png") });
+});
+
+test("a course: step 2 unlocks after two passes of step 1; naming the outlined structure", async () => {
+  const course = join(tmp, "course.toml");
+  writeFileSync(
+    course,
+    `title = "Carpal tunnel"
+[[step]]
+case = "${CASE}"
+target = "median-nerve-sax"
+standard = { metric = "path_length_mm", cut = 60.0, lower_is_better = true }
+[[step]]
+case = "${CASE}"
+target = "median-nerve-sax"
+exercise = "name_structure"
+`,
+  );
+  const served = await startServer({
+    probe: "none",
+    cases: ensureCases(),
+    logs,
+    args: ["--db", join(tmp, "course.sqlite"), "--recordings", join(tmp, "rec2"), "--course", course],
+  });
+  const b = await launch({ width: 1280, height: 800 });
+  const p = b.page;
+  let asked = null; // the structure outlined, as the server's `exercise` message names it
+  p.on("websocket", (ws) =>
+    ws.on("framereceived", ({ payload }) => {
+      if (typeof payload !== "string") return;
+      const m = JSON.parse(payload);
+      if (m.type === "exercise" && m.state === "running") asked = m;
+    }),
+  );
+  p.on("pageerror", (e) => logs.push(`pageerror: ${e.message}\n`));
+  try {
+    await p.goto(`${served.base}/#case=${CASE}`);
+    await p.waitForFunction(() => window.husp.framesDrawn > 0 && window.husp.target, null, { timeout: 30000 });
+    await p.click("[data-testid=btn-exercise]");
+    await p.fill("[data-testid=trainee]", "cy");
+    await p.keyboard.press("Tab");
+    const stateOf = (i) => p.$eval(`[data-testid=course-steps] li[data-step="${i}"]`, (li) => li.dataset.state);
+    await p.waitForSelector("[data-testid=course-steps] li[data-step='1']", { timeout: 10000 });
+    assert.equal(await stateOf(0), "open");
+    assert.equal(await stateOf(1), "locked");
+    assert.ok(await p.$eval("[data-testid=course-start-1]", (b) => b.disabled), "a locked step cannot be started");
+    assert.ok(await p.$eval("[data-testid=exercise-kind]", (e) => e.closest(".hidden") !== null), "the course replaces the free choice");
+    for (let i = 0; i < 2; i++) {
+      await press("ArrowUp", 8, p);
+      await p.waitForFunction(() => window.husp.target?.state === "far", null, { timeout: 10000 });
+      await p.click("[data-testid=course-start-0]");
+      await p.waitForFunction(
+        () => /^Step 1: Reach the target/.test(document.querySelector("[data-testid=exercise-prompt]").textContent),
+        null,
+        {
+          timeout: 5000,
+        },
+      );
+      await slideToTarget(p);
+      const text = await p.waitForSelector("[data-testid=exercise-step-verdict]", { timeout: 15000 }).then((e) => e.textContent());
+      assert.match(text, /^Step 1: meets its standard \(passed and path_length_mm ≤ 60\)$/);
+      // the list is refreshed after each attempt: one pass is not mastery
+      await until("the course refreshed", async () => (await stateOf(0)) === (i === 0 ? "open" : "mastered"));
+      assert.equal(await stateOf(1), i === 0 ? "locked" : "open");
+    }
+    await p.screenshot({ path: join(SHOTS, "47-course-panel.png") });
+    assert.deepEqual(await contrastProblems(p, "[data-testid=exercise-panel]"), [], "the course panel's text is readable");
+
+    // step 2: name the structure outlined on the image, from the case's structures
+    await p.click("[data-testid=course-start-1]");
+    await p.waitForSelector("[data-testid=exercise-choices] button", { timeout: 10000 });
+    assert.match(await p.textContent("[data-testid=exercise-prompt]"), /^Step 2: Name the structure outlined/);
+    await until("the question", async () => asked?.exercise === "name_structure");
+    const names = await p.$$eval("[data-testid=exercise-choices] button", (bs) => bs.map((x) => x.dataset.name));
+    assert.deepEqual(names, asked.choices);
+    assert.ok(names.includes(asked.question) && names.length > 5);
+    await until("the outline drawn", () => p.evaluate(() => window.husp.lastMeta?.contours?.length > 0));
+    await p.screenshot({ path: join(SHOTS, "48-name-structure.png") });
+    await p.click(`[data-testid=exercise-choices] button[data-name="${asked.question}"]`);
+    const text = await p.waitForSelector("[data-testid=exercise-result] .exercise-score", { timeout: 15000 }).then((e) => e.textContent());
+    assert.match(text, /^Passed — score 100$/);
+    assert.match(await p.textContent("[data-testid=exercise-result]"), new RegExp(`Named: ${asked.question}`));
+    assert.equal(await p.$$eval("[data-testid=exercise-choices] button", (bs) => bs.length), 0, "the choices go once answered");
+
+    // the progress page follows the course: per step, the standing and the cut on its curve
+    await p.click("[data-testid=progress-open]");
+    await p.waitForSelector("[data-testid=progress] section[data-step='1']", { timeout: 10000 });
+    const steps = await p.$$eval("[data-testid=progress] section[data-step]", (s) =>
+      s.map((x) => ({ state: x.dataset.state, text: x.textContent, cut: x.querySelector("svg line[data-cut]")?.dataset.cut ?? null })),
+    );
+    assert.equal(steps[0].state, "mastered");
+    assert.match(steps[0].text, /2 of 2 met it/);
+    assert.equal(steps[0].cut, "60", "the cut score drawn on the path length curve");
+    assert.equal(steps[1].state, "open");
+    assert.match(steps[1].text, /1 of 1 met it/);
+    await p.screenshot({ path: join(SHOTS, "49-course-progress.png") });
+    assert.deepEqual(await contrastProblems(p, "[data-testid=progress]"), [], "the course progress text is readable");
+  } finally {
+    await b.close();
+    await served.stop();
+  }
 });

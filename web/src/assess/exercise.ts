@@ -1,9 +1,12 @@
 // The exercise panel (docs/assessment.md §5): who is training, which exercise and mode, the
 // attempt as it runs (what to do, the exam's "I have the view"), its score at the end, and
-// the trainee's history of attempts, each of which can be replayed in the app.
+// the trainee's history of attempts, each of which can be replayed in the app. Under a
+// course (husp serve --course) the panel lists the course's steps instead of the free choice
+// of exercise and mode (src/assess/course.ts).
 
-import type { AttemptSummary, ExerciseMessage, PageMessage } from "../net/messages";
+import type { AttemptSummary, CourseInfo, CourseStep, ExerciseMessage, PageMessage } from "../net/messages";
 import { h } from "../panels/dom";
+import { KIND_NAMES, courseList, fetchCourse } from "./course";
 import "./exercise.css";
 import { ProgressView } from "./progress";
 
@@ -17,9 +20,13 @@ export interface ExerciseHost {
   pixelAt(e: MouseEvent): [number, number] | null;
   /** the ultrasound view's element, where identify's click is taken */
   imageHost: HTMLElement;
+  /** open a course step's case at its target (the page's own case switch) */
+  openCase(id: string, target: string): Promise<void>;
+  /** name the structure: outline this structure (null: none) on the image */
+  setHighlight(name: string | null): void;
 }
 
-const NAMES = { find_view: "Find the view", identify: "Identify" } as const;
+const NAMES = KIND_NAMES;
 const TRAINEE_KEY = "husp.trainee";
 
 export class ExercisePanel {
@@ -32,6 +39,10 @@ export class ExercisePanel {
   private giveUp = h("button", "ghost hidden", "Give up");
   private prompt = h("p", "exercise-prompt");
   private result = h("div", "exercise-result");
+  private choices = h("div", "exercise-choices");
+  private freeRow: HTMLElement;
+  private courseBox = h("div", "exercise-course");
+  private course: CourseInfo | null = null;
   private history = h("ol", "exercise-history");
   private running: ExerciseMessage | null = null;
   private progress = new ProgressView();
@@ -55,14 +66,19 @@ export class ExercisePanel {
     this.prompt.dataset.testid = "exercise-prompt";
     this.result.dataset.testid = "exercise-result";
     this.history.dataset.testid = "exercise-history";
+    this.choices.dataset.testid = "exercise-choices";
+    this.courseBox.dataset.testid = "exercise-course";
+    this.freeRow = h("div", "exercise-row", this.exercise, this.mode);
     this.root = h(
       "section",
       "exercise-panel hidden",
       h("h3", null, "Exercise"),
       h("label", null, "Trainee ", this.trainee),
-      h("div", "exercise-row", this.exercise, this.mode),
+      this.courseBox,
+      this.freeRow,
       h("div", "exercise-row", this.start, this.declare, this.giveUp),
       this.prompt,
+      this.choices,
       this.result,
       h("h4", null, "History ", this.progressButton),
       this.history,
@@ -127,22 +143,52 @@ export class ExercisePanel {
     });
   }
 
+  /** A course step: its case opened if need be, then started (the server checks the lock). */
+  private async beginStep(st: CourseStep): Promise<void> {
+    const trainee = this.trainee.value.trim();
+    if (!trainee) {
+      this.prompt.textContent = "Type your name or ID first.";
+      this.trainee.focus();
+      return;
+    }
+    localStorage.setItem(TRAINEE_KEY, trainee);
+    if (this.host.caseId() !== st.case) await this.host.openCase(st.case, st.target);
+    (document.activeElement as HTMLElement | null)?.blur(); // the keys move the probe again
+    this.host.send({ type: "exercise_start", exercise: st.exercise, mode: st.mode, trainee, target: st.target, step: st.index });
+  }
+
   /** The server's `exercise` message: the attempt started or was judged. */
   onMessage(msg: ExerciseMessage): void {
     const exam = msg.mode === "exam";
     if (msg.state === "running") {
       this.running = msg;
       this.result.replaceChildren();
+      const at = msg.step === null ? "" : `Step ${msg.step + 1}: `;
       this.prompt.textContent =
-        msg.exercise === "identify"
+        at +
+        (msg.exercise === "identify"
           ? `Click the ${msg.question} on the image.`
-          : exam
-            ? "Find the target's view without aids, then press V (or the button)."
-            : `Reach the target and hold it green for ${msg.hold_s} s.`;
+          : msg.exercise === "name_structure"
+            ? "Name the structure outlined in yellow on the image."
+            : exam
+              ? "Find the target's view without aids, then press V (or the button)."
+              : `Reach the target and hold it green for ${msg.hold_s} s.`);
       this.host.setExam(exam);
+      this.host.setHighlight(msg.exercise === "name_structure" ? msg.question : null);
+      this.choices.replaceChildren(
+        ...msg.choices.map((name) => {
+          const b = h("button", "mini", name);
+          b.dataset.testid = "choice";
+          b.dataset.name = name;
+          b.onclick = () => this.host.send({ type: "exercise_answer", structure: name });
+          return b;
+        }),
+      );
     } else {
       this.running = null;
       this.host.setExam(false);
+      this.host.setHighlight(null);
+      this.choices.replaceChildren();
       this.prompt.textContent = "";
       const lines = [
         h("p", `exercise-score ${msg.passed ? "pass" : "fail"}`, `${msg.passed ? "Passed" : "Not passed"} — score ${msg.score ?? 0}`),
@@ -150,6 +196,8 @@ export class ExercisePanel {
       const m = msg.metrics ?? {};
       if (msg.exercise === "identify") {
         lines.push(h("p", null, `Clicked: ${msg.answer ?? "no structure"} (asked: ${msg.question}); ${fmt(m.response_time_s, "s")}`));
+      } else if (msg.exercise === "name_structure") {
+        lines.push(h("p", null, `Named: ${msg.answer ?? "nothing"} (outlined: ${msg.question}); ${fmt(m.response_time_s, "s")}`));
       } else {
         lines.push(
           h(
@@ -159,18 +207,45 @@ export class ExercisePanel {
           ),
         );
       }
+      if (msg.step !== null && msg.step_passed !== undefined && msg.step_passed !== null) {
+        const std = this.course?.steps[msg.step]?.standard.text ?? "the step's standard";
+        const line = h(
+          "p",
+          `exercise-step ${msg.step_passed ? "pass" : "fail"}`,
+          `Step ${msg.step + 1}: ${msg.step_passed ? "meets" : "does not meet"} its standard (${std})`,
+        );
+        line.dataset.testid = "exercise-step-verdict";
+        lines.push(line);
+      }
       this.result.replaceChildren(...lines);
       void this.refresh();
     }
     const busy = msg.state === "running";
-    this.start.classList.toggle("hidden", busy);
+    this.start.classList.toggle("hidden", busy || this.course !== null);
+    this.courseBox.classList.toggle("busy", busy);
     this.giveUp.classList.toggle("hidden", !busy);
     this.declare.classList.toggle("hidden", !(busy && exam && msg.exercise === "find_view"));
+  }
+
+  /** The course's steps for the trainee (no course: the free choice of exercise and mode). */
+  private async refreshCourse(trainee: string): Promise<void> {
+    try {
+      this.course = await fetchCourse(trainee);
+    } catch (e) {
+      this.course = null;
+      this.courseBox.replaceChildren(h("p", "error", `Course unavailable: ${(e as Error).message}`));
+      return;
+    }
+    const on = this.course !== null;
+    this.freeRow.classList.toggle("hidden", on);
+    this.start.classList.toggle("hidden", on || this.running !== null);
+    this.courseBox.replaceChildren(...(this.course ? [courseList(this.course, (st) => void this.beginStep(st))] : []));
   }
 
   /** The trainee's attempts, newest first, each with a replay button. */
   async refresh(): Promise<void> {
     const trainee = this.trainee.value.trim();
+    await this.refreshCourse(trainee);
     if (!trainee) {
       this.history.replaceChildren(h("li", "muted", "No trainee chosen."));
       return;

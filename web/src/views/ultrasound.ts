@@ -4,6 +4,7 @@
 
 import type { Frame } from "../net/socket";
 import { drawContours } from "../aids/contours";
+import { drawHighlight } from "../assess/highlight";
 import { drawTargetBox } from "../aids/box";
 
 /** The engine's images are log-compressed over this span (dB): grey 0 = -60 dB, 255 = 0 dB. */
@@ -23,6 +24,8 @@ export class UltrasoundView {
   showBox = true;
   /** structures whose names are placed first (the targets' required structures) */
   priority: string[] = [];
+  /** name the structure: the one structure outlined, nameless, instead of the contours */
+  highlight: string | null = null;
   /** a message over the image while no live pose comes (probe disconnected) */
   offline = "";
   last: Frame | null = null;
@@ -144,7 +147,9 @@ export class UltrasoundView {
     const r = this.imageRect();
     const sx = r.w / f.meta.width;
     const sy = r.h / f.meta.height;
-    if (this.showContours && f.meta.contours) drawContours(c, f.meta.contours, r, sx, sy, this.priority);
+    const lit = this.highlight && f.meta.contours?.find((ct) => ct.name === this.highlight);
+    if (lit) drawHighlight(c, lit, r, sx, sy);
+    else if (this.showContours && !this.highlight && f.meta.contours) drawContours(c, f.meta.contours, r, sx, sy, this.priority);
     this.drawDepthScale(c, r, f.meta.depth_mm);
     this.drawMarker(c, r);
     if (this.showBox && f.meta.target) drawTargetBox(c, f.meta.target, r, sx, sy);
