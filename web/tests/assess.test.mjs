@@ -164,7 +164,9 @@ test("after a reload the attempts are in the history, and one replays in the app
   const n = await page.evaluate(() => window.husp.framesDrawn);
   await page.click(`[data-testid=exercise-history] li[data-attempt="${first}"] button`);
   await until("the replay", async () => (await server.status()).label === `replay attempt ${first}`);
-  await page.waitForFunction((n) => window.husp.framesDrawn > n + 5 && window.husp.info?.id === "wrist-carpal-tunnel", n, {
+  // the attempt keeps one pose per frame shown, so a loaded machine stores (and replays) few:
+  // a few new frames of the case are the replay reaching the page
+  await page.waitForFunction((n) => window.husp.framesDrawn > n + 2 && window.husp.info?.id === "wrist-carpal-tunnel", n, {
     timeout: 10000,
   });
   await page.screenshot({ path: join(SHOTS, "45-exercise-replay.png") });
