@@ -450,6 +450,11 @@ const exercise = new ExercisePanel({
   pixelAt: (e) => us.pixelAt(e),
   imageHost: byId("us-host"),
   openCase: (id, target) => selectCase(id, target),
+  toStart: () => {
+    padMouse.recentre();
+    outbox.upright();
+    outbox.sendNow();
+  },
   setHighlight: (name) => {
     us.highlight = name;
     us.redrawOverlay();

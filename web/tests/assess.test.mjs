@@ -65,15 +65,30 @@ async function start(kind, mode) {
   await page.waitForSelector("[data-testid=exercise-start].hidden", { state: "attached", timeout: 5000 });
 }
 
+/** The pose shown is find the view's given start: the pad's centre, the probe upright. */
+const atTheStart = () => {
+  const p = window.husp.pose;
+  const b = window.husp.info.pad;
+  const mid = (r) => (r[0] + r[1]) / 2;
+  return (
+    p !== null &&
+    Math.abs(p.x_mm - mid(b.x_range_mm)) < 0.5 &&
+    Math.abs(p.y_mm - mid(b.y_range_mm)) < 0.5 &&
+    Math.abs(p.roll_deg) < 1.5 &&
+    Math.abs(p.pitch_deg) < 1.5
+  );
+};
+
 const result = () => page.waitForSelector("[data-testid=exercise-result] .exercise-score", { timeout: 15000 }).then((e) => e.textContent());
 
-test("find the view with scripted keys: practice ends by itself once held, exam at V", async () => {
+test("find the view with scripted keys: practice ends by itself once held, exam at Enter", async () => {
   await page.click("[data-testid=btn-exercise]");
   await page.fill("[data-testid=trainee]", "ana");
   await page.keyboard.press("Tab"); // leave the field: the keys move the probe again
-  await press("ArrowUp", 8); // a start 16 mm off the target
+  await press("ArrowUp", 8); // wander off: the exercise puts the probe back at its given start
   await page.waitForFunction(() => window.husp.target?.state === "far", null, { timeout: 10000 });
   await start("find_view", "practice");
+  await page.waitForFunction(atTheStart, null, { timeout: 5000 }); // the pad's centre, upright
   assert.match(await page.textContent("[data-testid=exercise-prompt]"), /hold it green for 2 s/);
   await page.screenshot({ path: join(SHOTS, "40-exercise-practice.png") });
   await slideToTarget(page);
@@ -84,7 +99,7 @@ test("find the view with scripted keys: practice ends by itself once held, exam 
   await page.screenshot({ path: join(SHOTS, "41-exercise-score.png") });
   assert.deepEqual(await contrastProblems(page, "[data-testid=exercise-panel]"), [], "the panel's text is readable (WCAG AA)");
 
-  // exam: no footprint, box, badge or path; V judges it where it stands
+  // exam: no footprint, box, badge or path; Enter judges it where it stands
   await press("ArrowUp", 8);
   await start("find_view", "exam");
   assert.ok(

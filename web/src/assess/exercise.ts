@@ -24,6 +24,9 @@ export interface ExerciseHost {
   openCase(id: string, target: string): Promise<void>;
   /** name the structure: outline this structure (null: none) on the image */
   setHighlight(name: string | null): void;
+  /** find the view's given start: the pad's centre, the probe upright (no-hardware mode),
+   * where a case opens; sent before the attempt starts so its track begins there */
+  toStart(): void;
 }
 
 const NAMES = KIND_NAMES;
@@ -136,6 +139,7 @@ export class ExercisePanel {
     }
     localStorage.setItem(TRAINEE_KEY, trainee);
     this.start.blur(); // the keys move the probe again at once
+    if (this.exercise.value === "find_view") this.host.toStart();
     this.host.send({
       type: "exercise_start",
       exercise: this.exercise.value as ExerciseMessage["exercise"],
@@ -156,6 +160,7 @@ export class ExercisePanel {
     localStorage.setItem(TRAINEE_KEY, trainee);
     if (this.host.caseId() !== st.case) await this.host.openCase(st.case, st.target);
     (document.activeElement as HTMLElement | null)?.blur(); // the keys move the probe again
+    if (st.exercise === "find_view") this.host.toStart();
     this.host.send({ type: "exercise_start", exercise: st.exercise, mode: st.mode, trainee, target: st.target, step: st.index });
   }
 

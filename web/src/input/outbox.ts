@@ -35,7 +35,18 @@ export class PoseOutbox {
     this.orient = true;
   }
 
+  /** Sends what is pending now, not at the next animation frame (an exercise's start pose
+   * must reach the server before the exercise_start that judges from it). */
+  sendNow(): void {
+    this.send();
+  }
+
   private flush = (): void => {
+    this.send();
+    requestAnimationFrame(this.flush);
+  };
+
+  private send(): void {
     if (this.pad) {
       this.link.send({ type: "pad", x_mm: this.pad[0], y_mm: this.pad[1] });
       this.pad = null;
@@ -45,6 +56,5 @@ export class PoseOutbox {
       this.link.send({ type: "orient", roll_deg: m.roll, pitch_deg: m.pitch, yaw_deg: m.yaw });
     }
     this.orient = false;
-    requestAnimationFrame(this.flush);
-  };
+  }
 }
