@@ -25,6 +25,10 @@ FINE_STEP_S = 0.001
 GRID_STEP_S = 0.002  # the common grid both signals are resampled on
 MIN_CORRELATION = 0.5  # below this the peak is not trusted
 MIN_SHARPNESS = 0.1  # the peak must stand this far above the best rival peak
+# A still picture through a video codec still changes by a few thousandths of a grey level
+# a frame (measured: at most 0.0004 on an H.264 still); a moving probe changes speckle by
+# tenths to whole grey levels. Below this the images are taken as not changing at all.
+STILL_GREY = 0.05
 
 
 @dataclass
@@ -167,7 +171,7 @@ def estimate_lag(
     grid = np.arange(video_t[0], video_t[-1], GRID_STEP_S)
     video = np.interp(grid, video_t, video_v)
     v = _normalised(video)
-    if v is None:
+    if v is None or float(np.max(video_v)) < STILL_GREY:
         return refuse("the images do not change (no motion in the video)")
     if _normalised(np.asarray(probe_v, dtype=float)) is None:
         return refuse("the probe did not move (no wiggle in the pose stream)")
