@@ -114,6 +114,11 @@ class Ellipsoid:
         return tuple((c - r, c + r) for c in self.centre)
 
     def local(self, grid: Grid, box):
+        u, _dy, v, rho = self._axes(grid, box)
+        return u, v, rho
+
+    def _axes(self, grid: Grid, box):
+        """Coordinates along its own axes (x turned by angle_deg, y, depth) and rho."""
         xs, ys, zs = (grid.axis(n)[box[n]] for n in range(3))
         dx = xs[:, None, None] - self.centre[0]
         dy = ys[None, :, None] - self.centre[1]
@@ -123,7 +128,7 @@ class Ellipsoid:
         v = dx * np.sin(ang) + dz * np.cos(ang)
         ax, ay, az = self.semi
         rho = np.sqrt((u / ax) ** 2 + (dy / ay) ** 2 + (v / az) ** 2)
-        return u, v, rho
+        return u, dy, v, rho
 
 
 @dataclass
@@ -179,28 +184,12 @@ def box_of(grid: Grid, prim) -> tuple[slice, slice, slice] | None:
 
 
 @dataclass
-class Band:
+class Band(Ellipsoid):
     """A flat band whose fibres run ACROSS the limb (along x): an ellipsoid with semi-axes
     (ax along the fibres, ay, az), tilted by angle_deg about y (positive lifts the +x end);
     its texture coordinates (u, v) are its own cross-section (along y, in depth), so a
     tendon's fibrils run along x -- the subscapularis on a transverse probe, the ATFL."""
 
-    centre: tuple[float, float, float]
-    semi: tuple[float, float, float]
-    angle_deg: float = 0.0
-
-    def bounds(self):
-        r = max(self.semi)
-        return tuple((c - r, c + r) for c in self.centre)
-
     def local(self, grid: Grid, box):
-        xs, ys, zs = (grid.axis(n)[box[n]] for n in range(3))
-        dx = xs[:, None, None] - self.centre[0]
-        dy = ys[None, :, None] - self.centre[1]
-        dz = zs[None, None, :] - self.centre[2]
-        ang = np.radians(self.angle_deg)
-        along = dx * np.cos(ang) - dz * np.sin(ang)
-        depth = dx * np.sin(ang) + dz * np.cos(ang)
-        ax, ay, az = self.semi
-        rho = np.sqrt((along / ax) ** 2 + (dy / ay) ** 2 + (depth / az) ** 2)
+        _along, dy, depth, rho = self._axes(grid, box)
         return np.broadcast_to(dy, rho.shape), depth, rho
