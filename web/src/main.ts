@@ -263,9 +263,15 @@ async function selectCase(id: string, targetId?: string): Promise<void> {
     const anatomical = hasAnchor(info.body_region);
     const centre: [number, number, number] = [(x0 + x1) / 2, (y0 + y1) / 2, 0];
     // a bundled region has a skin chart (docs/body-registration.md); others an anchor
-    const chart = (await charts)?.regions[info.body_region.toLowerCase()];
-    if (chart && state.info?.id === id)
-      body3d.setChart(new SkinChart(chart, info.side), info.pad.pad_to_recording, centre, Math.max(x1 - x0, y1 - y0));
+    const json = (await charts)?.regions[info.body_region.toLowerCase()];
+    const chart = json ? new SkinChart(json, info.side) : null;
+    // only a case made in the region's phantom frame lies on its chart; another case of that
+    // region (an imported recording placed on the body) is put there by the region's anchor
+    const m = info.pad.pad_to_recording;
+    const onChart = [x0, x1].every((x) =>
+      [y0, y1].every((y) => chart?.covers([m[0][0] * x + m[0][1] * y + m[0][3], m[1][0] * x + m[1][1] * y + m[1][3], 0])),
+    );
+    if (chart && onChart && state.info?.id === id) body3d.setChart(chart, info.pad.pad_to_recording, centre, Math.max(x1 - x0, y1 - y0));
     else body3d.setAnchor(regionAnchor(info.body_region, info.side), anatomical ? info.pad.pad_to_recording : null, centre);
     void loadAnatomy(id);
   }

@@ -50,6 +50,9 @@ test("the real case is listed beside the procedural ones and opens on the body",
   const info = await page.evaluate(() => window.husp.info);
   assert.equal(info.body_region, "thigh");
   assert.equal(info.pad.axis_words.plus_x, "proximally");
+  // its recording frame is not the thigh phantom's: the thigh's anchor places it, not the
+  // phantom's skin chart (which would fold it onto the chart's edge)
+  await until("the 3D view placed", async () => (await page.evaluate(() => window.huspBody3d?.onChart === false)) || null);
   await shot("realcase-01-open.png");
 });
 

@@ -470,6 +470,12 @@ export class Body3DView {
     return { contact: [c.x, c.y, c.z], target: [t.x, t.y, t.z] };
   }
 
+  /** True when the case is wrapped onto the body by a skin chart, false when an anchor
+   *  places it rigidly (for the browser tests). */
+  get onChart(): boolean {
+    return this.chart !== null;
+  }
+
   setSkinVisible(v: boolean): void {
     if (this.skin) this.skin.visible = v;
     this.dirty = true;

@@ -46,6 +46,15 @@ export class SkinChart {
     this.mirror = side === c.side ? 1 : -1;
   }
 
+  /** Whether a phantom-frame point (mm) lies on the chart: outside it, toBody clamps to the
+   *  chart's edge (a case made in another frame, e.g. an imported recording, would fold). */
+  covers(p: V3): boolean {
+    const { nx, ny, x0_mm, y0_mm, step_mm } = this.c;
+    const x1 = x0_mm + step_mm * (nx - 1);
+    const y1 = y0_mm + step_mm * (ny - 1);
+    return p[0] >= x0_mm && p[0] <= x1 && p[1] >= y0_mm && p[1] <= y1;
+  }
+
   /** A phantom-frame point (mm) on the body (m). */
   toBody(p: V3): V3 {
     const { nx, ny, x0_mm, y0_mm, step_mm } = this.c;
