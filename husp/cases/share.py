@@ -21,6 +21,7 @@ from pathlib import Path
 from husp.cases.errors import CaseError
 from husp.cases.files import MANIFEST, MAX_FILE_BYTES, DirFiles, open_case_files
 from husp.cases.format import load_case, pack_case
+from husp.cases.format.atomic import publish
 from husp.cases.format.load import load_manifest
 from husp.cases.format.save import _umask
 
@@ -80,13 +81,7 @@ def import_case(file: str | Path, library_dir: str | Path, overwrite: bool = Fal
         tmp.chmod(0o777 & ~_umask())
         _unpack(file, tmp)
         load_case(tmp)
-        if dest.exists() or dest.is_symlink():
-            old = Path(tempfile.mkdtemp(prefix=f".{case.id}.old.", dir=library_dir))
-            os.rename(dest, old / "case")
-            os.rename(tmp, dest)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, dest)
+        publish(tmp, dest)  # one swap over an older copy (husp/cases/format/atomic.py)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

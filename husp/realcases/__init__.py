@@ -13,13 +13,13 @@ the shipped case changes, as with the procedural cases).
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import tempfile
 from pathlib import Path
 
 from husp.cases.files import MANIFEST
 from husp.cases.format import load_case
+from husp.cases.format.atomic import publish
 from husp.cases.format.save import _umask
 
 HERE = Path(__file__).resolve().parent
@@ -72,13 +72,7 @@ def _install(src: Path, dest: Path) -> None:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(p, target)
         load_case(tmp)
-        if dest.exists() or dest.is_symlink():
-            old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old.", dir=dest.parent))
-            os.rename(dest, old / "case")
-            os.rename(tmp, dest)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.rename(tmp, dest)
+        publish(tmp, dest)  # one swap over an older copy (husp/cases/format/atomic.py)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

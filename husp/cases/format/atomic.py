@@ -7,6 +7,7 @@ from __future__ import annotations
 import ctypes
 import errno
 import os
+import shutil
 from pathlib import Path
 
 _AT_FDCWD = -100
@@ -58,3 +59,18 @@ def fsync_dir(path: Path) -> None:
         os.fsync(fd)
     finally:
         os.close(fd)
+
+
+def publish(new: Path, dest: Path) -> None:
+    """Moves the finished folder `new` to `dest`, replacing what is there in one swap where
+    the system can (then `dest` always holds the whole old folder or the whole new one), else
+    by stepping the old one aside first. The old folder is removed."""
+    if not (dest.exists() or dest.is_symlink()):
+        os.rename(new, dest)
+    elif exchange(new, dest):
+        shutil.rmtree(new, ignore_errors=True)  # `new` holds the old folder now
+    else:
+        aside = new.with_name(new.name + ".old")
+        os.rename(dest, aside)
+        os.rename(new, dest)
+        shutil.rmtree(aside, ignore_errors=True)

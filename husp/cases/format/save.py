@@ -12,7 +12,7 @@ import numpy as np
 
 from husp.cases.errors import CaseError
 from husp.cases.files import MANIFEST
-from husp.cases.format.atomic import exchange
+from husp.cases.format.atomic import publish
 from husp.cases.format.layout import SOURCE_FILES, TEACHING_FILES
 from husp.cases.format.load import load_case
 from husp.cases.format.model import FORMAT_VERSION, Case, Fibres, Frames
@@ -33,15 +33,7 @@ def save_case(case: Case, out_dir: str | Path, overwrite: bool = False) -> Path:
         tmp.chmod(0o777 & ~_umask())
         _write_dir(case, tmp)
         load_case(tmp)  # never publish a case we cannot read back
-        if not out_dir.exists():
-            tmp.rename(out_dir)
-        elif exchange(tmp, out_dir):  # one step: the path is never without a whole case
-            shutil.rmtree(tmp, ignore_errors=True)  # tmp holds the old case now
-        else:  # no atomic swap on this system: the old case steps aside first
-            aside = tmp.with_name(tmp.name + ".old")
-            out_dir.rename(aside)
-            tmp.rename(out_dir)
-            shutil.rmtree(aside, ignore_errors=True)
+        publish(tmp, out_dir)  # one swap: the path is never without a whole case
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
