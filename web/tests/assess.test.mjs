@@ -242,6 +242,7 @@ exercise = "name_structure"
           timeout: 5000,
         },
       );
+      await p.waitForFunction(atTheStart, null, { timeout: 5000 }); // a step starts at the given start too
       await slideToTarget(p);
       const text = await p.waitForSelector("[data-testid=exercise-step-verdict]", { timeout: 15000 }).then((e) => e.textContent());
       assert.match(text, /^Step 1: meets its standard \(passed and path_length_mm ≤ 60\)$/);
