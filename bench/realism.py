@@ -137,6 +137,18 @@ def save_pictures(out: Path, real_img, phantom_img, real, phantom, title) -> Non
     plt.close(fig)
 
 
+def shadow_said(images) -> str:
+    """The shadow's grey by depth below the line, how it follows the line's peak column by
+    column and whether it mirrors the layers above (realism.shadow_profile,
+    shadow_follows_line, shadow_mirrors_above; docs/phantom.md §8, the tenth tuning)."""
+    prof = realism.shadow_profile(images)
+    said = " ".join(f"{d:g}:{g:.0f}" for d, g in prof.items() if np.isfinite(g))
+    follows = realism.shadow_follows_line(images)
+    mirror = realism.shadow_mirrors_above(images)
+    return (f"grey at mm below {said}; follows the line r={follows:.2f}; "
+            f"mirrors the layers above r={mirror:.2f}")  # fmt: skip
+
+
 def _pair(text: str) -> tuple[int, int]:
     a, b = (int(x) for x in text.split(","))
     return a, b
@@ -171,6 +183,7 @@ def main(argv=None) -> int:
     real = realism.tissue_stats(reals)
     real_line = realism.found_line_variation(reals)
     real_above = float(np.concatenate([im.pixels[im.masks["above bone"]] for im in reals]).mean())
+    real_shadow = shadow_said(reals)
     real.update(skin_realism.skin_stats(reals))
     print(f"real: {seq.name}, frames {frames}, {mm:.4f} mm/px")
     for case_dir in args.case:
@@ -205,6 +218,10 @@ def main(argv=None) -> int:
             top = realism.above_the_line(bands, names)[:3]
             said = ", ".join(f"{n} {s:.0%} ({g:.0f} grey)" for n, s, g in top)
             print(f"above the bone line: {said} (real: muscle, {real_above:.0f} grey)")
+        # what the shadow is made of: its fall below the line, and what it follows
+        if phantom.get("shadow") is not None:
+            print(f"shadow below the line: {shadow_said([im for _, im, _, _ in ims])}")
+            print(f"                 real: {real_shadow}")
         # the target image with the most muscle stands beside the real frame
         best = max(ims, key=lambda t: int(t[1].masks["muscle"].sum()))
         where = args.out / case.id

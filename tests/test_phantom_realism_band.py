@@ -74,6 +74,10 @@ IN_BAND = {
         ("shadow", "mean"),
         ("shadow", "median"),
         ("shadow", "mean/SD"),
+        # the shadow falls from the line and follows it (bmode.shadow_clutter; the haze of one
+        # level read 0.61 on this 1.2 mm strip, the real 1.05; docs/phantom.md §8, the tenth
+        # tuning)
+        ("shadow", "ACF axial mm"),
         # (its lateral ACF, 1.41 then 1.30 against 1.70 once the septa above the femur
         # changed, is taken on a strip 1.2 mm tall: the femur's line lies at 42.3 mm in the
         # 45 mm image, and the line finder moves it by up to 1 mm in 37 of its 177 columns
@@ -101,6 +105,9 @@ IN_BAND = {
         # the shadow band's top: 18.1 and 17 against 24.8 and 23)
         ("shadow", "mean"),
         ("shadow", "median"),
+        # the humeral head's shadow falls from its line and follows it (the haze of one
+        # level: 0.81, -23 %; the tenth tuning)
+        ("shadow", "ACF axial mm"),
     ],
 }
 #: the histogram distances to the real scan's (grey levels) after the tuning: muscle, and
@@ -383,3 +390,69 @@ def test_found_line_variation_is_one_measure_for_both_sides():
     assert n == 200 and share == pytest.approx(0.1)
     assert cv == pytest.approx(peaks.std() / peaks.mean(), rel=0.05)
     assert realism.found_line_variation([realism.Labelled(img, {}, mm, None)]) is None
+
+
+def _slab_labelled(name):
+    slab, img, lab = _slab_image(name)
+    kinds = {s.label: s.kind for s in slab.structures}
+    return realism.phantom_masks(img, lab, kinds, DISPLAY_MM_PER_PX)
+
+
+def test_the_real_shadow_is_the_lines_ring_not_a_copy_of_the_layers_above(shared):
+    """What BoneUltrasound_L14's shadow is made of (docs/phantom.md §8, the tenth tuning):
+    its grey falls from the line over the first 4 mm (32 grey at 2.5 mm, 21 at 5 mm), it
+    follows the line's peak above it column by column (Spearman 0.78) and it copies
+    nothing of the layers above reflected in the line (r 0.02): the line's echo ringing on,
+    not a reverberation of the tissue above, and not one haze of even grey."""
+    seq = read_sequence_file(shared(*PLUS))
+    real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
+    prof = realism.shadow_profile(real)
+    assert prof[2.5] > 1.3 * prof[5.0] and prof[4.0] > prof[8.0], prof
+    assert realism.shadow_follows_line(real) > 0.5
+    assert abs(realism.shadow_mirrors_above(real)) < 0.1
+
+
+def test_the_shadow_falls_from_the_line_and_follows_it():
+    """The phantom's shadow as the real one (bmode.shadow_clutter): brighter just under the
+    line than 5 mm down (the real scan: 1.51 times; the haze of one level it replaces: 1.13
+    under the radius, 1.01 under the humeral head) and brighter under a brighter stretch of
+    the line (Spearman over the humeral head's columns: the old haze 0.0, here ~0.45; the
+    real 0.78), and still no copy of the layers above."""
+    for name in ("wrist forearm SAX", "shoulder SAX"):
+        prof = realism.shadow_profile([_slab_labelled(name)])
+        assert prof[2.5] > 1.25 * prof[5.0], (name, prof)
+    shoulder = _slab_labelled("shoulder SAX")
+    assert realism.shadow_follows_line([shoulder]) > 0.25
+    assert abs(realism.shadow_mirrors_above([shoulder])) < 0.1
+
+
+def test_shadow_measures_read_known_images():
+    """shadow_profile, shadow_follows_line and shadow_mirrors_above on images whose answers
+    are known: a shadow whose grey is the line's peak over 4 falling by 4 grey a mm, and a
+    shadow that is the image above it reflected in the line."""
+    mm, h, w = 0.1, 200, 120
+    rng = np.random.default_rng(3)
+    peak = rng.uniform(100, 200, w)
+    img = np.full((h, w), 30.0)
+    line = np.full(w, 80.0)
+    img[80] = peak
+    d = (np.arange(h) - 80) * mm
+    below = (d >= 1.0)[:, None]
+    img = np.where(below, peak[None, :] / 4 - 4 * d[:, None], img)
+    masks = realism.bone_masks((h, w), line, mm, 0.5)
+    im = realism.Labelled(np.clip(img, 0, 255).astype(np.uint8), masks, mm, line)
+    prof = realism.shadow_profile([im])
+    assert prof[3.0] - prof[5.0] == pytest.approx(8.0, abs=1.0)
+    assert realism.shadow_follows_line([im]) > 0.95
+    flat = np.where(below, rng.uniform(20, 30, (h, w)), img).astype(np.uint8)  # follows nothing
+    assert abs(realism.shadow_follows_line([realism.Labelled(flat, masks, mm, line)])) < 0.2
+    # the tissue above reflected in the line: the mirror reads 1, a fresh draw about 0
+    tissue = rng.uniform(20, 60, (h, w))
+    mirrored = tissue.copy()
+    mirrored[81:161] = tissue[80 - np.arange(1, 81)]
+    m = realism.Labelled(mirrored.astype(np.uint8), masks, mm, line)
+    assert realism.shadow_mirrors_above([m]) > 0.9
+    fresh = tissue.copy()
+    fresh[81:161] = rng.uniform(20, 60, (80, w))
+    fresh_im = realism.Labelled(fresh.astype(np.uint8), masks, mm, line)
+    assert abs(realism.shadow_mirrors_above([fresh_im])) < 0.1

@@ -1,4 +1,4 @@
-"""A bone shadow's haze (husp.phantom.bmode.shadow_haze) in the image formed at render time:
+"""A bone shadow's haze (husp.phantom.bmode.shadow_clutter) in the image formed at render time:
 the echo model stores it in its own array (docs/case-format.md §5b), and the scanner adds it
 after the beam, in power, unattenuated, before the preset's TGC, as the build does
 (docs/image-engine.md §2d). Before, the haze was folded into the interface echo, which the
@@ -21,7 +21,7 @@ HAZE_DB = -45.0  # re the display's white, as the bundled presets' shadow_floor_
 
 def hazy_case():
     """The scanner's test case with the build's haze under its bone: the level HAZE_DB re
-    top_db, over the preset's TGC (as shadow_haze stores it), from the bone's top down."""
+    top_db, over the preset's TGC (as shadow_clutter makes its floor), from the bone's top down."""
     case = echo_case()
     y = ORIGIN[1] + SPACING * np.arange(SHAPE[1])
     z = ORIGIN[2] + SPACING * np.arange(SHAPE[2])

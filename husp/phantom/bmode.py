@@ -90,14 +90,30 @@ BONE_DEPTH_SPREAD_MM = 1.0
 BONE_PHASE_MM = 0.8
 #: the SD (mm) of the Gaussian over which the cortex echo's lognormal roughness is correlated
 BONE_ROUGHNESS_MM = 0.5
-#: the shadow's haze (reverberation clutter and the receiver's noise, heard in power): the
-#: FWHM of its texture's autocorrelation across and along the beam (mm) and the SD of its
-#: level (dB). A few reverberation paths summed in power and averaged over the
-#: PSF's footprint: a smooth low grey, not a speckle (a Rayleigh speckle's level has an SD
-#: of 5.6 dB). The real shadow's figures (docs/phantom.md §8): ACF 1.7 / 1.05 mm, mean/SD
-#: 2.85 at grey 25, i.e. about 3 dB through the presets' grey map
-SHADOW_HAZE_ACF_MM = (1.7, 1.0)
-SHADOW_HAZE_SD_DB = 3.0
+#: the shadow's clutter (docs/phantom.md §3 2. and §8, the tenth tuning). Measured on the
+#: real scan BoneUltrasound_L14 (frames 5/10/15): its shadow is no copy of the layers above
+#: (the shadow at d below the line against the tissue at d above, each less its 1 mm mean:
+#: r = 0.02; against the image shifted down by the line's depth, the probe face's
+#: reverberation: 0.01-0.03), but falls from the line over the first 4 mm (32, 28, 22 grey
+#: at 2.5, 3, 4 mm) onto a floor (20-21 grey at 4-8 mm), and in each column it follows the
+#: line above it (Spearman 0.73-0.94 at 4-6 mm), weakly: 0.2 dB for each dB of the line
+#: (a least-squares slope through the grey map, 0.10-0.27 from 2 to 10 mm, where the line
+#: varies by 6-8 dB SD along itself). Its texture, that depth profile taken out, has a
+#: level SD of about 2.3 dB (many paths heard in power, averaged over the PSF's footprint)
+#: and an ACF of 0.91 mm across and 0.73 along the beam in image rows, but 3.3 and 1.2 mm
+#: resampled along its sloping line: a phantom's line lies nearly flat, so its rows run
+#: along it, and the texture is set between (FWHM across and along the beam, mm)
+SHADOW_HAZE_ACF_MM = (1.6, 1.0)
+SHADOW_HAZE_SD_DB = 2.2
+#: the fall from the line: a ring SHADOW_RING_DB over the floor down to SHADOW_RING_FROM_MM
+#: under the surface, falling at SHADOW_RING_DB_PER_MM below it as the display shows it
+#: (the real profile: +5 dB at 2 mm, +3 at 3, the floor from 4 mm; nearer the line its own
+#: echo covers it, and a dim flank of a curved bone has no bright glow under it)
+SHADOW_RING_DB = 5.0
+SHADOW_RING_FROM_MM = 2.0
+SHADOW_RING_DB_PER_MM = 5.0
+#: dB of the shadow for each dB of the line's echo above it (the real scan's slope)
+SHADOW_LINE_SLOPE = 0.2
 
 #: Z and alpha from §4 (skin 1.76-1.99 / 0.35; fat 1.36-1.40 / 0.63-0.8; muscle 1.64-1.68 /
 #: 0.96 across the fibres; tendon 1.9-2.1 / 1.57; bone 5.8-6.5 / up to 15; blood 1.65 /
@@ -505,10 +521,11 @@ def specular_and_transmission(zmap: np.ndarray, ds: float, params: BModeParams):
     # (a rough cortex), so the line is speckled along its length like the real one
     rough = rough * textures.coherent_phase_field(rng, zs.shape[:2], BONE_PHASE_MM / ds)
     echo = tail * rough[cols][:, None]
-    haze = None
+    clutter = None
     if params.shadow_floor_db > -120:
-        haze = np.zeros(zs.shape, np.float32)
-        haze[cols] = shadow_haze(hc, cols, zs.shape, rng, ds, params)
+        # each column's cortex echo (its brightest, before the beam): what rings on below
+        cortex = (2.5 * params.bone_gain) * np.abs(face).max(axis=-1) * rough[cols]
+        clutter = shadow_clutter(hc, cols, zs.shape, cortex, rng, ds, params)
     spec *= np.float32(params.specular_gain)
     spec = spec.astype(np.complex64)
     spec[cols] = spec[cols] * (1 - hc) + (2.5 * params.bone_gain * echo).astype(np.complex64)
@@ -518,7 +535,7 @@ def specular_and_transmission(zmap: np.ndarray, ds: float, params: BModeParams):
     rc = r[cols]
     log_t = np.log1p(-np.clip(rc * rc, 0, 0.99))
     trans[cols] = np.exp(np.cumsum(log_t, axis=-1) - log_t)
-    return spec, trans, haze
+    return spec, trans, clutter
 
 
 def facets_in_elevation(elevation_fwhm_mm) -> np.ndarray:
@@ -538,20 +555,53 @@ def facets_in_elevation(elevation_fwhm_mm) -> np.ndarray:
     return (1.0 + 2.0 * s * s / (r * r)) ** -0.25
 
 
-def shadow_haze(hard: np.ndarray, cols, shape, rng, ds: float, params: BModeParams) -> np.ndarray:
-    """The grey of a bone's shadow on its columns (`cols` of the volume's `shape`; `hard`
-    how much of each voxel of theirs is bone, 0..1), before the TGC: the bone lets nothing through,
-    so what the shadow shows is the scanner's clutter floor -- the echoes reverberating
-    between the bone, the layers above and the probe's face, and the receiver's noise. Many
-    paths add in power and the PSF averages them over its footprint, so it is a smooth, low
-    grey, not a speckle: an amplitude at `shadow_floor_db` re the display's white (top_db;
-    the gain the sonographer sets for the tissue sets the clutter's grey too), even with
-    depth as the TGC shows it, with a
-    lognormal texture of SHADOW_HAZE_SD_DB correlated over SHADOW_HAZE_ACF_MM, from the
-    bone's surface down. Real, >= 0, added to the echo's envelope in power (it is
-    incoherent with it). Tied to the line's own brightness it varied by 6-10 dB from one
-    bone (or one voxel step of a curved surface) to the next, where the real shadow is even."""
-    gain = params.tgc_gain(np.arange(hard.shape[-1]) * ds).astype(np.float32)
+@dataclass
+class ShadowClutter:
+    """A bone shadow's clutter on the bone's columns (`cols`, the (x, y) indices of the
+    columns that meet bone), before the TGC: `level` (n, nz) its amplitude under a line
+    at its median, `line` (n,) each column's cortex echo as the beam hears it across, at
+    the TGC of its surface, before the path's two-way attenuation, `surface` (n,) the
+    surface's index down the column. `haze` applies the path and the line's weight."""
+
+    cols: tuple
+    level: np.ndarray
+    line: np.ndarray
+    surface: np.ndarray
+
+    def haze(self, shape, held: np.ndarray) -> np.ndarray:
+        """The shadow's haze, (shape) float32: the level times (the line's echo as heard,
+        `held` the two-way attenuation held at the bone's surface over the volume
+        (held_at_bone_surface), over its median) to the SHADOW_LINE_SLOPE."""
+        at = held[self.cols][np.arange(self.surface.size), self.surface]
+        heard = self.line * at
+        # against the line's median over the volume's bones: the level is the display's
+        # (the real scan shows one bone; how its shadow follows the line is along it)
+        heard = np.maximum(heard / max(float(np.median(heard)), 1e-30), 1e-6)
+        out = np.zeros(shape, np.float32)
+        out[self.cols] = self.level * (heard**SHADOW_LINE_SLOPE)[:, None]
+        return out
+
+
+def shadow_clutter(hard: np.ndarray, cols, shape, cortex: np.ndarray, rng, ds: float,
+                   params: BModeParams) -> ShadowClutter:  # fmt: skip
+    """The clutter in a bone's shadow on its columns (`cols` of the volume's `shape`; `hard`
+    how much of each voxel of theirs is bone, 0..1; `cortex` each column's cortex echo,
+    complex, before the beam), before the TGC. The bone lets nothing through, so the shadow
+    shows the scanner's clutter: the line's echo heard again below it (the real shadow
+    follows the line above it column by column and copies nothing of the layers above),
+    falling from the line (a ring SHADOW_RING_DB over the floor to SHADOW_RING_FROM_MM
+    under the surface, falling at SHADOW_RING_DB_PER_MM below it) onto a floor at
+    `shadow_floor_db` re the display's white (top_db: the gain the sonographer sets for
+    the tissue sets the clutter's grey too), even with depth as the TGC shows it; and
+    SHADOW_LINE_SLOPE dB brighter for each dB of the line's echo over its median (the
+    cortex summed coherently across the beam and in elevation at its surface's depth: its
+    brightness varies along the line as the line's does, and a voxel step of a curved
+    surface does not jump). Many paths add in power and the PSF averages them over its
+    footprint, so it is a smooth texture, not a speckle: lognormal, SHADOW_HAZE_SD_DB,
+    correlated over SHADOW_HAZE_ACF_MM. Added to the echo's envelope in power after the
+    beam (incoherent with it); ShadowClutter.haze gives it."""
+    nz = hard.shape[-1]
+    gain = params.tgc_gain(np.arange(nz) * ds).astype(np.float32)
     onset = np.maximum.accumulate(hard, axis=-1)  # 0 above the first bone surface, 1 below
     # the texture: a unit-SD Gaussian field whose autocorrelation (a Gaussian of sqrt(2)
     # times the kernel's SD) has the FWHMs asked for, over the bone columns' bounding box
@@ -563,8 +613,25 @@ def shadow_haze(hard: np.ndarray, cols, shape, rng, ds: float, params: BModePara
     g *= np.float32(1.0 / max(float(g.std()), 1e-9))
     sd = SHADOW_HAZE_SD_DB / (20.0 / np.log(10.0))  # of the log of the amplitude
     tex = np.exp(sd * g[cols[0] - box[0].start, cols[1] - box[1].start] - sd * sd)
+    # the fall from the surface (the first voxel mostly bone) down, as the display shows it
+    below = np.maximum.accumulate(hard >= 0.5, axis=-1)
+    d_mm = np.maximum(np.cumsum(below, axis=-1, dtype=np.float32) - 1.0, 0.0) * np.float32(ds)
+    ring_db = SHADOW_RING_DB - SHADOW_RING_DB_PER_MM * np.maximum(d_mm - SHADOW_RING_FROM_MM, 0)
+    fall = np.sqrt(1.0 + below * 10 ** (ring_db / 10))
     level = 10 ** ((params.top_db + params.shadow_floor_db) / 20)
-    return (level * onset * tex / gain).astype(np.float32)
+    level = (level * onset * fall * tex / gain).astype(np.float32)
+    surface = np.where(below.any(axis=-1), below.argmax(axis=-1), 0)
+    # the line as the beam forms it across and in elevation (energy-normalised, as
+    # beamform's), at its surface's depth
+    sig = _lateral_sigma_vox(params, surface * ds, ds)
+    echo = np.zeros(shape[:2], np.complex64)
+    echo[cols] = cortex
+    sig0 = float(np.median(sig))
+    heard = np.abs(
+        ndimage.gaussian_filter(echo.real, sig0, mode="constant")
+        + 1j * ndimage.gaussian_filter(echo.imag, sig0, mode="constant")
+    )[cols] * np.float32(2.0 * np.sqrt(np.pi) * sig0)
+    return ShadowClutter(cols, level, (heard * gain[surface]).astype(np.float32), surface)
 
 
 def held_at_bone_surface(att: np.ndarray, bone: np.ndarray) -> np.ndarray:
@@ -615,7 +682,7 @@ def synthesise(phantom, params: BModeParams = BModeParams(), tissues=TISSUES) ->
     g = phantom.grid
     s = scattering_field(phantom, params, tissues)
     zmap, alpha = impedance_and_attenuation(phantom, tissues)
-    spec, trans, haze = specular_and_transmission(zmap, g.spacing_mm, params)
+    spec, trans, clutter = specular_and_transmission(zmap, g.spacing_mm, params)
     att = two_way_attenuation(alpha, g.spacing_mm, params.frequency_mhz) * trans
     del alpha, trans
     s *= att
@@ -623,7 +690,8 @@ def synthesise(phantom, params: BModeParams = BModeParams(), tissues=TISSUES) ->
     # the bone's own attenuation (~17 dB/mm at 12 MHz) would cut it off at the line
     held = held_at_bone_surface(att, zmap > HARD_MRAYL)
     spec *= held
-    del zmap, held
+    haze = None if clutter is None else clutter.haze(zmap.shape, held)
+    del zmap, held, clutter
     s += spec
     del spec
     # receiver noise, band-limited by the same receive filter and beamformer as the echoes:
@@ -658,7 +726,7 @@ class EchoAmplitude:
     amplitude of the diffuse scatter with its textures, `specular` the coherent interface
     echo, both (nx, ny, nz) float32 with the two-way interface transmission applied;
     `attenuation_db_cm_mhz` the one-way attenuation of each label value; `haze` the
-    shadow's haze (shadow_haze: added in power after the beam, unattenuated, before the
+    shadow's haze (shadow_clutter: added in power after the beam, unattenuated, before the
     TGC; None when the preset has none), kept apart so the render time adds it as
     synthesise() does."""
 
@@ -707,9 +775,16 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     del ta
     diffuse = np.sqrt(ma, out=ma)
     zmap, alpha = impedance_and_attenuation(phantom, tissues)
-    del alpha
-    spec, trans, haze = specular_and_transmission(zmap, phantom.grid.spacing_mm, params)
-    del zmap
+    spec, trans, clutter = specular_and_transmission(zmap, phantom.grid.spacing_mm, params)
+    haze = None
+    if clutter is not None:
+        # the ring is heard with the path to the surface, at the build's frequency (the
+        # render time adds the haze as it is stored, docs/phantom.md §3a)
+        att = two_way_attenuation(alpha, phantom.grid.spacing_mm, params.frequency_mhz)
+        att *= trans
+        haze = clutter.haze(zmap.shape, held_at_bone_surface(att, zmap > HARD_MRAYL))
+        del att, clutter
+    del zmap, alpha
     diffuse *= trans
     spec *= trans
     amp = np.abs(spec).astype(np.float32)

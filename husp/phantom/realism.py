@@ -506,9 +506,10 @@ def above_the_line(images: list[tuple[np.ndarray, np.ndarray, np.ndarray]],
     in the band above the bone line (ABOVE_MM) over `images` ((pixels, labels, the band's
     mask) each; `names`: label value -> structure name, 0 or a missing value the
     background), as (name, share of the band's pixels, mean grey), most first. The real
-    scan's band is muscle (46 grey over its shadow's 25); the phantom's shadow is one haze
-    (21-25 grey in every case, bmode.shadow_haze), so the contrast follows what lies above
-    (docs/phantom.md §8, the seventh tuning)."""
+    scan's band is muscle (46 grey over its shadow's 25); the phantom's shadow is the
+    scanner's clutter, 21-25 grey under every bone and only weakly weighted by the line
+    (bmode.shadow_clutter: the real shadow follows its line, not the tissue above), so the
+    contrast follows what lies above (docs/phantom.md §8, the seventh and tenth tunings)."""
     grey: dict[str, list[np.ndarray]] = {}
     for pixels, labels, band in images:
         for v in np.unique(labels[band]):
@@ -635,3 +636,102 @@ def found_line_variation(images: list[Labelled]) -> tuple[float, float, int] | N
     mean = float(v.mean())
     cv = float(v.std() / mean) if mean > 0 else float("nan")
     return cv, float(np.mean(v < 0.5 * np.median(v))), int(v.size)
+
+
+# ------------------------------------------------------------------ what the shadow is made of
+#: depths below the bone line (mm) at which shadow_profile reads the shadow's grey
+PROFILE_MM = (2.5, 3.0, 4.0, 5.0, 6.0, 8.0)
+
+
+def _at_depth(im: Labelled, d_mm: float, inside: np.ndarray | None = None):
+    """The grey at `d_mm` below (negative: above) the bone line in each of its columns, and
+    the columns (those where that row lies in the image, and in `inside` if given)."""
+    line = im.bone_line
+    cols = np.flatnonzero(np.isfinite(line))
+    rows = np.round(line[cols] + d_mm / im.mm_per_px).astype(int)
+    ok = (rows >= 0) & (rows < im.pixels.shape[0])
+    if inside is not None:
+        ok[ok] &= inside[rows[ok], cols[ok]]
+    return im.pixels[rows[ok], cols[ok]], cols[ok]
+
+
+def shadow_profile(images: list[Labelled]) -> dict[float, float]:
+    """The shadow's mean grey at each depth of PROFILE_MM below the bone line, pooled over
+    `images` (in the phantom only inside the bone: its shadow mask's columns): how it falls
+    from the line. The real scan's falls over the first 4 mm (32, 28, 22 grey at 2.5, 3, 4 mm
+    on BoneUltrasound_L14) onto a floor of 20-21: the line's echo ringing on below it
+    (docs/phantom.md §8, the tenth tuning)."""
+    out = {}
+    for d in PROFILE_MM:
+        vals = []
+        for im in images:
+            if im.bone_line is None or not np.isfinite(im.bone_line).any():
+                continue
+            shadow = im.masks.get("shadow")
+            inside = None if shadow is None else np.maximum.accumulate(shadow, axis=0)
+            vals.append(_at_depth(im, d, inside)[0])
+        v = np.concatenate(vals) if vals else np.zeros(0)
+        out[d] = float(v.mean()) if v.size >= 20 else float("nan")
+    return out
+
+
+def shadow_follows_line(images: list[Labelled], depth_mm=(4.0, 6.0)) -> float:
+    """How the shadow's grey at `depth_mm` below the line follows the line's peak above it,
+    column by column: Spearman's rank correlation of the two (each smoothed along the line
+    over 0.5 mm SD), the median over `images` with at least 20 such columns (NaN without).
+    The real scan's is 0.71-0.93 on frames 5/10/15 (its shadow is the line's ring, not a
+    haze of one level: about 0 for that)."""
+    rs = []
+    for im in images:
+        line = im.bone_line
+        if line is None or np.isfinite(line).sum() < 20:
+            continue
+        sm = ndimage.gaussian_filter1d(im.pixels.astype(np.float32), 0.5 / im.mm_per_px, axis=1)
+        cols = np.flatnonzero(np.isfinite(line))
+        shadow = im.masks.get("shadow")
+        a, b = (int(round(d / im.mm_per_px)) for d in depth_mm)
+        r0 = max(1, int(round(0.3 / im.mm_per_px)))
+        peak, deep, keep = [], [], []
+        for c in cols:
+            top = int(line[c])
+            seg = slice(top + a, top + b + 1)
+            if top + b >= im.pixels.shape[0]:
+                continue
+            if shadow is not None and not shadow[seg, c].any():
+                continue
+            peak.append(sm[max(0, top - r0) : top + r0 + 1, c].max())
+            deep.append(sm[seg, c].mean())
+            keep.append(c)
+        if len(keep) >= 20:
+            rs.append(float(stats.spearmanr(peak, deep)[0]))
+    rs = [r for r in rs if np.isfinite(r)]
+    return float(np.median(rs)) if rs else float("nan")
+
+
+def shadow_mirrors_above(images: list[Labelled], band_mm=(2.0, 6.0)) -> float:
+    """Whether the shadow copies the layers above it, reflected in the line (a reverberation
+    between the bone and the layers above would show the tissue at d above the line again
+    at d below it): the correlation of the two, pixel by pixel over `band_mm`, each with
+    its mean over 1 mm taken out, pooled over `images`. About 0 on the real scan (-0.01 to
+    0.04, as between unrelated rows): its shadow is no mirror of what lies above."""
+    below, above = [], []
+    for im in images:
+        line = im.bone_line
+        if line is None or not np.isfinite(line).any():
+            continue
+        depths = np.arange(band_mm[0], band_mm[1], im.mm_per_px)
+        cols = np.flatnonzero(np.isfinite(line))
+        h = im.pixels.shape[0]
+        rb = np.round(line[cols][None, :] + depths[:, None] / im.mm_per_px).astype(int)
+        ra = np.round(line[cols][None, :] - depths[:, None] / im.mm_per_px).astype(int)
+        ok = (rb < h).all(axis=0) & (ra >= 0).all(axis=0)
+        if ok.sum() < 20:
+            continue
+        b = im.pixels[rb[:, ok], cols[ok]].astype(float)
+        a = im.pixels[ra[:, ok], cols[ok]].astype(float)
+        n = max(3, int(round(1.0 / im.mm_per_px)))
+        below.append((b - ndimage.uniform_filter(b, n)).ravel())
+        above.append((a - ndimage.uniform_filter(a, n)).ravel())
+    if not below:
+        return float("nan")
+    return float(np.corrcoef(np.concatenate(below), np.concatenate(above))[0, 1])

@@ -9,7 +9,7 @@ Two files' worth of data and one object of case.json:
   before speckle, attenuation and the beam, the interface transmission applied; optional
   ``haze``, a bone shadow's clutter floor (reverberation and receiver noise), which the
   scanner adds in power after the beam, unattenuated, before the preset's TGC (the build
-  does so: husp.phantom.bmode.shadow_haze), so the shadow shows it as the build does.
+  does so: husp.phantom.bmode.shadow_clutter), so the shadow shows it as the build does.
 - ``synthesis`` in case.json: ``beam``, the B-mode parameters of the case's preset (the
   fields of husp.phantom.bmode.BModeParams: PSF widths, focus, TGC preset, receiver
   noise, top level, grey map, seed), and ``attenuation_db_cm_mhz``, the one-way
