@@ -5,7 +5,9 @@ real recording's frames and of the phantom's target images (the image engine's r
 each target pose): mean, median, mean/SD, speckle autocorrelation FWHM axial and lateral
 (mm), the bone line's thickness and the shadow's contrast, each with the phantom's
 difference from the real scan (the band docs/phantom.md §8 aims at is ±20 %), and the
-Earth mover's distance between the two grey-level histograms (grey levels). Saves
+Earth mover's distance between the two grey-level histograms (grey levels), and what the
+shadow is made of beside the real scan's (its grey by depth below the line, how it follows
+the line, whether it mirrors the layers above: `shadow_said`). Saves
 `side_by_side.png` (a real frame | the phantom's image, at their own mm scales) and
 `histograms.png` in --out. The statistics are husp/phantom/realism.py; the skin's entry
 echo (its thickness, grey, lateral ACF and the grey under it) husp/phantom/skin_realism.py.
