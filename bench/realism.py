@@ -34,7 +34,8 @@ from husp.phantom import realism, skin_realism
 DEFAULT_REAL = Path("data/plus/TestImages/BoneUltrasound_L14.igs.mha")
 
 
-def real_images(seq_path: Path, config: Path | None, frames, rows, cols, mm_per_px):
+def real_images(seq_path: Path, config: Path | None, frames, rows, cols, mm_per_px,
+                line_search_mm: float = 1.0):  # fmt: skip
     seq = read_sequence_file(seq_path)
     if seq.pixels is None:
         raise CaseError(seq_path.name, None, "has no image frames")
@@ -58,7 +59,9 @@ def real_images(seq_path: Path, config: Path | None, frames, rows, cols, mm_per_
             seq_path.name, "muscle", f"rows {rows} / columns {cols} not inside {h} x {w} frames"
         )
     imgs = [
-        realism.real_masks(np.asarray(seq.pixels[f], np.uint8), mm_per_px, rows, cols)
+        realism.real_masks(
+            np.asarray(seq.pixels[f], np.uint8), mm_per_px, rows, cols, line_search_mm
+        )
         for f in frames
     ]
     return imgs, mm_per_px
@@ -84,6 +87,23 @@ def phantom_images(case_dir: Path, synthesis: str = "auto"):
         gaps = realism.surface_dropouts(img.pixels, lab, kinds, img.mm_per_px)
         out.append((t.id, tissues, gaps, lab))
     return case, out
+
+
+def print_line_at_peak(reals, seq, args, frames) -> None:
+    """The real bone line's figures where it lies at its brightest row: the band's line
+    (its finder's row moved within 1 mm) lies on the glow under the cortex's peak in most
+    columns (docs/phantom.md §8, the tenth tuning); REAL_LINE_SEARCH_MM reaches the peak."""
+    at = np.mean([realism.line_at_peak(im) for im in reals])
+    peaks, _ = real_images(seq, args.config, frames, args.muscle_rows, args.muscle_cols,
+                           args.mm_per_px, realism.REAL_LINE_SEARCH_MM)  # fmt: skip
+    at_peak = np.mean([realism.line_at_peak(im) for im in peaks])
+    st = realism.tissue_stats(peaks)
+    said = "; ".join(
+        f"{name} " + ", ".join(f"{k} {v:.2f}" for k, v in st[name].figures().items())
+        for name in ("bone surface", "shadow")
+    )
+    print(f"real bone line at its peak in {at:.0%} of its columns; found within "
+          f"{realism.REAL_LINE_SEARCH_MM:g} mm, in {at_peak:.0%}: {said}")  # fmt: skip
 
 
 def print_table(real, phantom, label: str) -> None:
@@ -173,6 +193,7 @@ def main(argv=None) -> int:
     real_above = float(np.concatenate([im.pixels[im.masks["above bone"]] for im in reals]).mean())
     real.update(skin_realism.skin_stats(reals))
     print(f"real: {seq.name}, frames {frames}, {mm:.4f} mm/px")
+    print_line_at_peak(reals, seq, args, frames)
     for case_dir in args.case:
         try:
             case, ims = phantom_images(case_dir, args.synthesis)
@@ -192,6 +213,10 @@ def main(argv=None) -> int:
             share = sum(g[1] * g[2] for g in gaps) / n
             print(f"bone line where it faces the beam: variation {cv:.2f} (SD/mean), {share:.0%}"
                   f" of {n} columns under half its median")  # fmt: skip
+        at = [realism.line_at_peak(im) for _, im, _, _ in ims if im.bone_line is not None]
+        at = [a for a in at if np.isfinite(a)]
+        if at:
+            print(f"bone line at its peak in {np.mean(at):.0%} of its columns")
         found = realism.found_line_variation([im for _, im, _, _ in ims])
         if found and real_line:
             print(f"bone line as found: variation {found[0]:.2f}, {found[1]:.0%} of {found[2]}"

@@ -102,6 +102,35 @@ def test_shadow_contrast_and_masks_from_the_line():
     assert rows.size and rows.max() < line_mm
 
 
+def test_the_real_line_is_taken_at_its_peak_over_a_long_glow():
+    """A cortex whose echo glows on for 3 mm under its peak (as the real humeral line's
+    does, docs/phantom.md §8, the tenth tuning): the finder's row (the deepest bright row
+    with nothing bright under it) lies in the glow, over 1 mm under the peak, and the real
+    scan's masks take the line at the peak (REAL_LINE_SEARCH_MM), not at a 1 mm window's
+    edge on the glow's slope (the 1 mm window the band's figures keep)."""
+    h, w = 600, 600
+    env = np.abs(_speckle((h, w), 1.0, 3.0, seed=5))
+    rows = np.arange(h)[:, None] * MM
+    line_mm = 20.0
+    img = np.where(rows > line_mm, 0.1, 1.0) * 40.0 * env / env.mean()
+    sig = 0.3 / 2.3548
+    img = img + 200.0 * np.exp(-((rows - line_mm) ** 2) / (2 * sig**2)) * np.ones((1, w))
+    glow = np.where(rows > line_mm, 10 ** (-6.0 * (rows - line_mm) / 20.0), 0.0)
+    img = np.clip(img + 200.0 * glow * np.ones((1, w)), 0, 255).astype(np.uint8)
+    raw = realism.find_bone_line(img, MM)
+    assert np.nanmedian(raw) * MM - line_mm > 1.0  # the finder's row is in the glow
+    im = realism.real_masks(img, MM, muscle_rows=(200, 300), muscle_cols=(0, 600),
+                            line_search_mm=realism.REAL_LINE_SEARCH_MM)  # fmt: skip
+    assert realism.line_at_peak(im) > 0.95
+    line = im.bone_line
+    found = line[np.isfinite(line)]
+    assert found.size > 0.8 * w
+    assert np.abs(found * MM - line_mm).max() <= 0.15  # three pixels
+    # a 1 mm window stops on the glow's slope
+    short = realism.refine_to_peak(img, raw, MM, 1.0)
+    assert np.nanmedian(short) * MM - line_mm > 0.2
+
+
 def test_phantom_masks_come_from_the_labels():
     h, w = 400, 300
     lab = np.zeros((h, w), np.uint8)

@@ -383,3 +383,20 @@ def test_found_line_variation_is_one_measure_for_both_sides():
     assert n == 200 and share == pytest.approx(0.1)
     assert cv == pytest.approx(peaks.std() / peaks.mean(), rel=0.05)
     assert realism.found_line_variation([realism.Labelled(img, {}, mm, None)]) is None
+
+
+def test_the_real_line_is_taken_at_its_brightest_row(shared):
+    """The real scan's bone line lies at its brightest row (the image smoothed over 0.1 mm
+    along the beam) with REAL_LINE_SEARCH_MM, as the phantom's does with 1 mm: the real
+    finder's row lies in the glow under the cortex, 1.37 mm under the peak (median), and
+    the 1 mm window the band's figures keep stops at its edge on the glow's slope
+    (docs/phantom.md §8, the tenth tuning): in frames 5, 10 and 15 no row within 1 mm of
+    the line is brighter in 96-100 % of the columns with REAL_LINE_SEARCH_MM, in 1-16 % with
+    1 mm."""
+    seq = read_sequence_file(shared(*PLUS))
+    for f in (5, 10, 15):
+        img = np.asarray(seq.pixels[f], np.uint8)
+        peak = realism.real_masks(img, REAL_MM_PER_PX, line_search_mm=realism.REAL_LINE_SEARCH_MM)
+        assert np.isfinite(peak.bone_line).sum() > 100
+        assert realism.line_at_peak(peak) >= 0.9, (f, realism.line_at_peak(peak))
+        assert realism.line_at_peak(realism.real_masks(img, REAL_MM_PER_PX)) < 0.2

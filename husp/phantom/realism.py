@@ -225,6 +225,22 @@ def refine_to_peak(img: np.ndarray, line: np.ndarray, mm_per_px: float, search_m
     return out
 
 
+def line_at_peak(im: Labelled, within_mm: float = 1.0) -> float:
+    """The share of the bone line's columns where no row within `within_mm` of the line is
+    brighter (the image smoothed over 0.1 mm along the beam, as refine_to_peak takes it):
+    1 when the line lies at its peak in every column; NaN without a line."""
+    line = im.bone_line
+    if line is None or not np.isfinite(line).any():
+        return float("nan")
+    mm = im.mm_per_px
+    ax = ndimage.gaussian_filter1d(im.pixels.astype(np.float32), 0.1 / mm, axis=0)
+    r = max(1, int(round(within_mm / mm)))
+    cols = np.nonzero(np.isfinite(line))[0]
+    rows = line[cols].astype(int)
+    near = [ax[max(0, p - r) : p + r + 1, c].max() for p, c in zip(rows, cols, strict=True)]
+    return float(np.mean(ax[rows, cols] >= np.asarray(near)))
+
+
 def line_course(line: np.ndarray, mm_per_px: float, smooth_mm: float = 1.0) -> np.ndarray:
     """The line's course: its rows smoothed along it over `smooth_mm` (a Gaussian's FWHM;
     the per-column peak's one-pixel jitter is not the line's course), carried over its
@@ -298,21 +314,37 @@ def bone_masks(shape, line: np.ndarray, mm_per_px: float, thickness_mm: float) -
 
 
 # ------------------------------------------------------------------ the two kinds of image
+#: how far from the real finder's row (`find_bone_line`: the deepest bright row with nothing
+#: bright under it, the bottom of the glow under the cortex) its brightest row must be looked
+#: for (mm). On BoneUltrasound_L14 that row lies 1.37 mm (median) over the finder's: the 1 mm
+#: window the band's figures use stops at its edge in 74-91 % of the columns of frames 5, 10
+#: and 15, on the glow's slope under the peak; a 2 mm window in 4-7 %, and 3 mm reads the same
+#: figures. The phantom's line starts at its label's surface, whose brightest row lies within
+#: 1 mm (0.19 mm under it, median), so `phantom_masks` keeps 1 mm. `real_masks` takes the 1 mm
+#: window unless told (docs/phantom.md §8, the tenth tuning: the line at its peak moves the
+#: real bone surface's and shadow's figures, and the shadow's tuning is measured against them)
+REAL_LINE_SEARCH_MM = 2.0
+
+
 def real_masks(
     img: np.ndarray,
     mm_per_px: float,
     muscle_rows=(110, 230),
     muscle_cols=(250, 550),
+    line_search_mm: float = 1.0,
 ) -> Labelled:
     """A real scan's tissues: muscle in the rectangle of rows/columns given (the issue's
-    figures for BoneUltrasound_L14), the bone line found automatically, fascia = the bright
-    streaks (over the muscle's mean + 2 SD after a 0.1 mm smoothing) between 2 mm under the
-    top of the image and 1.5 mm above the bone line."""
+    figures for BoneUltrasound_L14), the bone line found automatically and moved to the
+    brightest row within `line_search_mm` of it (1 mm, the band's figures; the line's peak
+    needs REAL_LINE_SEARCH_MM), fascia = the bright streaks (over the muscle's mean + 2 SD
+    after a 0.1 mm smoothing) between 2 mm under the top of the image and 1.5 mm above the
+    bone line."""
     h, w = img.shape
     muscle = np.zeros((h, w), bool)
     muscle[muscle_rows[0] : muscle_rows[1], muscle_cols[0] : muscle_cols[1]] = True
     cols = np.nonzero((img > 0).mean(axis=0) > 0.5)[0]  # the scanned sector, not the frame
-    line = refine_to_peak(img, find_bone_line(img, mm_per_px, columns=cols), mm_per_px)
+    line = refine_to_peak(img, find_bone_line(img, mm_per_px, columns=cols), mm_per_px,
+                          line_search_mm)  # fmt: skip
     masks = _bone_and_fascia(img, line, mm_per_px, muscle, cols)
     masks["muscle"] = muscle
     return Labelled(img, masks, mm_per_px, line)
