@@ -31,8 +31,9 @@ def bones(h: int, w: int, seed: int) -> np.ndarray:
 
 @pytest.mark.parametrize("mm_per_px", [0.063, 0.0315, 0.126, 0.5])
 @pytest.mark.parametrize("seed", [1, 2])
-def test_the_compiled_bone_echo_is_the_references(mm_per_px, seed):
-    h, w = 90, 70
+# the larger image goes in bands of columns over both cores (husp.cases.bands)
+@pytest.mark.parametrize("h, w", [(90, 70), (240, 301)])
+def test_the_compiled_bone_echo_is_the_references(mm_per_px, seed, h, w):
     bone = bones(h, w, seed)
     rng = np.random.default_rng(seed + 10)
     att = rng.uniform(0.01, 1.0, (h, w)).astype(np.float32)

@@ -57,11 +57,22 @@ static int64_t floor_index(double x)
  * Direct-mapped: a point's slot is a cheap mix of its indices; a newer point takes an
  * older one's slot. The values are the hash's, whichever way they come. */
 #define POINT_SLOTS 4096u
+/* The cells met lately likewise, with their eight corners' values: a cell spans a few
+ * rows, so the next rows find a cell's corners whole instead of looking up four points. */
+#define CELL_SLOTS 2048u
 typedef struct {
     uint32_t i[POINT_SLOTS], j[POINT_SLOTS], k[POINT_SLOTS];
     uint8_t filled[POINT_SLOTS];
     float re[POINT_SLOTS], im[POINT_SLOTS];
+    uint32_t ci[CELL_SLOTS], cj[CELL_SLOTS], ck[CELL_SLOTS];
+    uint8_t cell_filled[CELL_SLOTS];
+    float corners[CELL_SLOTS][16]; /* the eight re, then the eight im */
 } PointCache;
+
+static inline uint32_t slot_of(uint32_t i, uint32_t j, uint32_t k)
+{
+    return i * 73856093u ^ j * 19349663u ^ k * 83492791u;
+}
 
 static inline void point_value(PointCache *pc, int64_t i, int64_t j, int64_t k, uint32_t seed,
                                float *re, float *im)
@@ -71,7 +82,7 @@ static inline void point_value(PointCache *pc, int64_t i, int64_t j, int64_t k, 
         return;
     }
     const uint32_t ui = (uint32_t)i, uj = (uint32_t)j, uk = (uint32_t)k;
-    const uint32_t slot = (ui * 73856093u ^ uj * 19349663u ^ uk * 83492791u) & (POINT_SLOTS - 1u);
+    const uint32_t slot = slot_of(ui, uj, uk) & (POINT_SLOTS - 1u);
     if (!(pc->filled[slot] && pc->i[slot] == ui && pc->j[slot] == uj && pc->k[slot] == uk)) {
         gaussian(husp_synth_hash3(i, j, k, seed), &pc->re[slot], &pc->im[slot]);
         pc->i[slot] = ui, pc->j[slot] = uj, pc->k[slot] = uk, pc->filled[slot] = 1;
@@ -92,6 +103,7 @@ static PointCache *point_cache(void *scratch, size_t bytes)
         return NULL;
     PointCache *pc = scratch;
     memset(pc->filled, 0, sizeof pc->filled);
+    memset(pc->cell_filled, 0, sizeof pc->cell_filled);
     return pc;
 }
 
@@ -104,23 +116,42 @@ static void speckle_row(const double a[12], int32_t width, const float *mu, cons
 {
     int64_t cell[3] = {INT64_MIN, INT64_MIN, INT64_MIN};
     float cr[8] = {0}, ci[8] = {0};
+    /* the plain plane: the row's term of each index once (the same sums, in the same
+     * order, as at a mapped point: an identity map gives the plain plane exactly) */
+    const double rv[3] = {a[1] * v, a[5] * v, a[9] * v};
     for (int32_t u = 0; u < width; u++) {
         if (mask && !mask[u])
             continue;
-        double pu = mu ? (double)mu[u] : (double)u;
-        double pv = mv ? (double)mv[u] : v;
-        if (!isfinite(pu) || !isfinite(pv)) {
-            o[2 * u] = o[2 * u + 1] = 0.0f; /* no point of the plane: no scatterer */
-            continue;
-        }
         int64_t base[3];
         float frac[3];
-        for (int d = 0; d < 3; d++) {
-            double x = a[4 * d] * pu + a[4 * d + 1] * pv + a[4 * d + 3];
-            base[d] = floor_index(x);
-            frac[d] = (float)(x - (double)base[d]);
+        if (mu) {
+            const double pu = (double)mu[u], pv = (double)mv[u];
+            if (!isfinite(pu) || !isfinite(pv)) {
+                o[2 * u] = o[2 * u + 1] = 0.0f; /* no point of the plane: no scatterer */
+                continue;
+            }
+            for (int d = 0; d < 3; d++) {
+                const double x = a[4 * d] * pu + a[4 * d + 1] * pv + a[4 * d + 3];
+                base[d] = floor_index(x);
+                frac[d] = (float)(x - (double)base[d]);
+            }
+        } else {
+            for (int d = 0; d < 3; d++) {
+                const double x = a[4 * d] * (double)u + rv[d] + a[4 * d + 3];
+                base[d] = floor_index(x);
+                frac[d] = (float)(x - (double)base[d]);
+            }
         }
         if (base[0] != cell[0] || base[1] != cell[1] || base[2] != cell[2]) {
+            const uint32_t bi = (uint32_t)base[0], bj = (uint32_t)base[1], bk = (uint32_t)base[2];
+            const uint32_t cs = slot_of(bi, bj, bk) & (CELL_SLOTS - 1u);
+            if (pc && pc->cell_filled[cs] && pc->ci[cs] == bi && pc->cj[cs] == bj &&
+                pc->ck[cs] == bk) {
+                memcpy(cr, pc->corners[cs], sizeof cr);
+                memcpy(ci, pc->corners[cs] + 8, sizeof ci);
+                cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
+                goto interpolate;
+            }
             /* a step of one cell along one axis (the common case along a row) keeps the
              * four corners on the face between the two cells: only the far four are hashed */
             int axis = -1, moved = 0;
@@ -145,20 +176,25 @@ static void speckle_row(const double a[12], int32_t width, const float *mu, cons
             for (int c = 0; c < 8; c++)
                 cr[c] = nr[c], ci[c] = ni[c];
             cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
+            if (pc) {
+                memcpy(pc->corners[cs], cr, sizeof cr);
+                memcpy(pc->corners[cs] + 8, ci, sizeof ci);
+                pc->ci[cs] = bi, pc->cj[cs] = bj, pc->ck[cs] = bk, pc->cell_filled[cs] = 1;
+            }
         }
-        float var = 1.0f, wt[3][2];
-        for (int d = 0; d < 3; d++) {
-            wt[d][0] = 1.0f - frac[d];
-            wt[d][1] = frac[d];
-            var *= wt[d][1] * wt[d][1] + wt[d][0] * wt[d][0];
-        }
-        float sr = 0.0f, si = 0.0f;
-        for (int c = 0; c < 8; c++) {
-            /* the same product, in the same order, as the axis-by-axis loop it replaces */
-            float w = wt[0][c & 1] * wt[1][(c >> 1) & 1] * wt[2][(c >> 2) & 1];
-            sr += cr[c] * w;
-            si += ci[c] * w;
-        }
+    interpolate:;
+        float var = 1.0f;
+        for (int d = 0; d < 3; d++)
+            var *= frac[d] * frac[d] + (1.0f - frac[d]) * (1.0f - frac[d]);
+        /* trilinear as seven lerps, axis 0 first (the corners' bit 0), then 1, then 2 */
+        const float f0 = frac[0], f1 = frac[1], f2 = frac[2];
+        const float r0 = cr[0] + (cr[1] - cr[0]) * f0, r1 = cr[2] + (cr[3] - cr[2]) * f0;
+        const float r2 = cr[4] + (cr[5] - cr[4]) * f0, r3 = cr[6] + (cr[7] - cr[6]) * f0;
+        const float i0 = ci[0] + (ci[1] - ci[0]) * f0, i1 = ci[2] + (ci[3] - ci[2]) * f0;
+        const float i2 = ci[4] + (ci[5] - ci[4]) * f0, i3 = ci[6] + (ci[7] - ci[6]) * f0;
+        const float r01 = r0 + (r1 - r0) * f1, r23 = r2 + (r3 - r2) * f1;
+        const float i01 = i0 + (i1 - i0) * f1, i23 = i2 + (i3 - i2) * f1;
+        const float sr = r01 + (r23 - r01) * f2, si = i01 + (i23 - i01) * f2;
         float norm = 1.0f / sqrtf(var);
         o[2 * u] = sr * norm;
         o[2 * u + 1] = si * norm;
@@ -195,12 +231,25 @@ int husp_synth_speckle_masked(const double a[12], const float *map_u, const floa
                               const uint8_t *mask, int32_t width, int32_t row0, int32_t rows,
                               uint32_t seed, float *out)
 {
+    return husp_synth_speckle_masked_cached(a, map_u, map_v, mask, width, row0, rows, seed, out,
+                                            NULL);
+}
+
+void *husp_synth_cache_start(void *scratch, size_t bytes)
+{
+    return point_cache(scratch, bytes);
+}
+
+int husp_synth_speckle_masked_cached(const double a[12], const float *map_u, const float *map_v,
+                                     const uint8_t *mask, int32_t width, int32_t row0,
+                                     int32_t rows, uint32_t seed, float *out, void *cache)
+{
     if (!a || !mask || !out || width < 0 || rows < 0 || row0 < 0 || (!map_u) != (!map_v))
         return HUSP_SYNTH_BAD_ARG;
     for (int32_t r = 0; r < rows; r++) {
         size_t off = (size_t)r * (size_t)width;
         speckle_row(a, width, map_u ? map_u + off : NULL, map_v ? map_v + off : NULL,
-                    mask + off, (double)(row0 + r), seed, NULL, out + off * 2);
+                    mask + off, (double)(row0 + r), seed, (PointCache *)cache, out + off * 2);
     }
     return HUSP_SYNTH_OK;
 }

@@ -27,7 +27,9 @@ uint32_t husp_synth_hash3(int64_t i, int64_t j, int64_t k, uint32_t seed);
 /* The tissue's scatterers on a plane (husp.scanner.speckle.tissue_speckle). `scratch`
  * (husp_synth_cache_bytes() bytes, 4-byte aligned; NULL or smaller: none) holds the values
  * of the lattice points met lately, so that a row's corners shared with the last rows' are
- * not hashed again (the same values either way; ~10 % of the kernel's time). */
+ * not hashed again, and the cells met lately with their eight corners, so that the next
+ * rows through a cell take them whole (the same values either way; with both, 8.1 -> 6.0
+ * ms a 604 x 477 plane on one core, issue 16). */
 int husp_synth_speckle(const double a[12], int32_t width, int32_t row0, int32_t rows,
                        uint32_t seed, float *out, void *scratch, size_t scratch_bytes);
 
@@ -49,6 +51,19 @@ int husp_synth_speckle_at(const double a[12], const float *map_u, const float *m
 int husp_synth_speckle_masked(const double a[12], const float *map_u, const float *map_v,
                               const uint8_t *mask, int32_t width, int32_t row0, int32_t rows,
                               uint32_t seed, float *out);
+
+/* A cache of lattice points and cells (as husp_synth_speckle's) in `scratch`
+ * (husp_synth_cache_bytes() bytes, 4-byte aligned), empty: returned for
+ * husp_synth_speckle_masked_cached, or NULL (no scratch, or too small: no cache). One
+ * cache serves one lattice (one `a` and seed): it keys the values by the points alone. */
+void *husp_synth_cache_start(void *scratch, size_t bytes);
+
+/* husp_synth_speckle_masked through `cache` (husp_synth_cache_start's; NULL: none), which
+ * keeps its points and cells across calls: a caller going a row at a time (husp_bone_phase)
+ * finds the last rows' corners there instead of hashing them anew (the same values). */
+int husp_synth_speckle_masked_cached(const double a[12], const float *map_u, const float *map_v,
+                                     const uint8_t *mask, int32_t width, int32_t row0,
+                                     int32_t rows, uint32_t seed, float *out, void *cache);
 
 /* The receiver's noise fixed to the pixels: lattice point (u, v, 0), no interpolation
  * (husp.scanner.speckle.screen_noise). */

@@ -161,8 +161,11 @@ def load_library() -> ctypes.CDLL:
             lib.husp_bone_echo.argtypes = [vp, vp, vp, i32, i32, ctypes.c_double, i32, vp, vp, vp,
                                            vp]  # fmt: skip
             lib.husp_bone_echo.restype = ctypes.c_int
+            lib.husp_bone_echo_columns.argtypes = [vp, vp, vp, i32, i32, i32, ctypes.c_double,
+                                                   i32, vp, vp, vp, vp]  # fmt: skip
+            lib.husp_bone_echo_columns.restype = ctypes.c_int
             lib.husp_bone_phase.argtypes = [vp, vp, vp, vp, vp, _f64x12, u32, _f64x12, u32, vp,
-                                            vp, i32, i32, i32, vp]  # fmt: skip
+                                            vp, i32, i32, i32, vp, vp, size]  # fmt: skip
             lib.husp_bone_phase.restype = ctypes.c_int
             lib.husp_attenuation.argtypes = [vp, vp, i32, i32, i32, i32, ctypes.c_double,
                                              ctypes.c_double, vp, vp, vp]  # fmt: skip
@@ -256,12 +259,15 @@ _RESLICE = {np.dtype(np.uint8): "husp_reslice_u8", np.dtype(np.uint16): "husp_re
 _SYNTH_CACHES = threading.local()  # each thread's scratch for the lattice's points
 
 
-def _synth_cache() -> np.ndarray:
-    """The calling thread's scratch for husp_synth's cache of lattice points (made once)."""
-    c = getattr(_SYNTH_CACHES, "scratch", None)
+def _synth_cache(n: int = 1) -> np.ndarray:
+    """The calling thread's scratch for `n` of husp_synth's caches of lattice points and
+    cells, one after another (made once; husp_bone_phase takes two)."""
+    c = getattr(_SYNTH_CACHES, f"scratch{n}", None)
     if c is None:
-        c = np.empty((load_library().husp_synth_cache_bytes() + 3) // 4, np.uint32)
-        _SYNTH_CACHES.scratch = c
+        one = load_library().husp_synth_cache_bytes()
+        assert one % 4 == 0  # each cache starts 4-byte aligned
+        c = np.empty(n * one // 4, np.uint32)
+        setattr(_SYNTH_CACHES, f"scratch{n}", c)
     return c
 
 
@@ -449,7 +455,8 @@ def bone_echo(
     bone: np.ndarray, att: np.ndarray, specular: np.ndarray, ring_rows: float, surface_rows: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(specular x the attenuation held at each bone's surface, the cortex's surface echo's
-    pixels, its ringing's) of an image ((H, W) each; firmware/render/husp_bone.c):
+    pixels, its ringing's) of an image ((H, W) each; firmware/render/husp_bone.c, in bands of
+    columns over both cores: each column's passes are its own):
     husp.scanner.scatterers' held_at_bone, bone_surface and bone_ring in one pass."""
     b = np.ascontiguousarray(bone, dtype=np.uint8)
     a = np.ascontiguousarray(att, dtype=np.float32)
@@ -460,13 +467,16 @@ def bone_echo(
     out = np.empty((h, w), np.float32)
     surface = np.empty((h, w), np.bool_)
     ring = np.empty((h, w), np.bool_)
-    scratch = np.empty(2 * max(w, 1), np.int32)
-    rc = load_library().husp_bone_echo(b.ctypes.data, a.ctypes.data, sp.ctypes.data, int(w), int(h),
-                                       float(ring_rows), int(surface_rows), out.ctypes.data,
-                                       surface.ctypes.data, ring.ctypes.data,
-                                       scratch.ctypes.data)  # fmt: skip
-    if rc != 0:
-        raise ValueError(f"bone echo kernel refused its arguments ({rc})")
+    fn = load_library().husp_bone_echo_columns
+
+    def band(c0: int, c1: int) -> int:
+        scratch = np.empty(2 * max(c1 - c0, 1), np.int32)
+        return fn(b[:, c0:].ctypes.data, a[:, c0:].ctypes.data, sp[:, c0:].ctypes.data, int(w),
+                  int(c1 - c0), int(h), float(ring_rows), int(surface_rows),
+                  out[:, c0:].ctypes.data, surface[:, c0:].ctypes.data, ring[:, c0:].ctypes.data,
+                  scratch.ctypes.data)  # fmt: skip
+
+    _run_bands(band, w, w * h, "bone echo kernel refused its arguments")
     return out, surface, ring
 
 
@@ -507,11 +517,13 @@ def bone_phase(
 
     def band(r0: int, r1: int) -> int:
         scratch = np.empty(2 * max(w, 1), np.float32)
+        caches = _synth_cache(2)  # the two lattices' points and cells, across the band's rows
         mu = None if maps is None else maps[0][r0:r1].ctypes.data
         mv = None if maps is None else maps[1][r0:r1].ctypes.data
         return fn(field[r0:r1].ctypes.data, held[r0:r1].ctypes.data, surface[r0:r1].ctypes.data,
                   ring[r0:r1].ctypes.data, facets[r0:r1].ctypes.data, ca, sa, cb, sb, mu, mv,
-                  int(w), int(r0), int(r1 - r0), scratch.ctypes.data)  # fmt: skip
+                  int(w), int(r0), int(r1 - r0), scratch.ctypes.data, caches.ctypes.data,
+                  caches.nbytes)  # fmt: skip
 
     _run_bands(band, h, w * h, "bone phase kernel refused its arguments")
 

@@ -35,7 +35,7 @@ from collections import OrderedDict
 import numpy as np
 from scipy import fft as sfft
 
-from husp.cases import kernel
+from husp.cases import bands, kernel
 
 #: from this sigma (pixels) on, a row's lateral kernel is the sampled Gaussian
 GAUSS_SIGMA_PX = 2.0
@@ -154,16 +154,37 @@ def point_spread(
                                   ax[1] if noise is not None else None,
                                   kern["noise"])  # fmt: skip
     gain, gain_noise = _spectra(kern, n)
+    return _lateral_by_fft(ax[0], gain, pad, n, None if noise is None else (ax[1], gain_noise))
+
+
+def _lateral_by_fft(
+    image: np.ndarray,
+    gain: np.ndarray,
+    pad: int,
+    n: int,
+    noise: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The lateral pass by FFT, the reference's: each row padded (mirrored) to n, its
+    spectrum times its row's `gain` (H, n) (plus the `noise` image's times the noise's one
+    gain (n,)), back, the row's own columns kept. In bands of rows over both cores
+    (husp.cases.bands), each band's padding, transforms and product its own: a row's
+    transform is the same whichever rows go with it."""
+    h, w = image.shape
+    out = np.empty((h, w), np.complex64)
 
     def spectrum(x: np.ndarray) -> np.ndarray:
         row = np.pad(x, ((0, 0), (pad, n - w - pad)), mode="reflect")
-        return sfft.fft(row, axis=1, workers=2)
+        return sfft.fft(row, axis=1, workers=1)
 
-    spec = spectrum(ax[0])
-    spec *= gain
-    if noise is not None:
-        spec += spectrum(ax[1]) * gain_noise[None, :]
-    return sfft.ifft(spec, axis=1, workers=2)[:, pad : pad + w].astype(np.complex64)
+    def band(r0: int, r1: int) -> None:
+        spec = spectrum(image[r0:r1])
+        spec *= gain[r0:r1] if gain.ndim == 2 else gain[None, :]
+        if noise is not None:
+            spec += spectrum(noise[0][r0:r1]) * noise[1][None, :]
+        out[r0:r1] = sfft.ifft(spec, axis=1, workers=1)[:, pad : pad + w]
+
+    bands.run(band, h, h * n)
+    return out
 
 
 def noise_spread(
@@ -180,6 +201,4 @@ def noise_spread(
         rows = np.ascontiguousarray(np.broadcast_to(nt, (h, nt.size)))
         return kernel.psf_lateral(ax, rows, np.full(h, nt.size - 1, np.int32), pad, n)
     _, gain_noise = _spectra(kern, n)
-    row = np.pad(ax, ((0, 0), (pad, n - w - pad)), mode="reflect")
-    spec = sfft.fft(row, axis=1, workers=2) * gain_noise[None, :]
-    return sfft.ifft(spec, axis=1, workers=2)[:, pad : pad + w].astype(np.complex64)
+    return _lateral_by_fft(ax, gain_noise, pad, n)

@@ -28,7 +28,7 @@ from collections import OrderedDict
 import numpy as np
 from scipy import fft as sfft
 
-from husp.scanner import speckle
+from husp.scanner import banded, speckle
 
 #: the periods of the last few views and beams kept (a knob turned back and forth)
 KEPT_PERIODS = 4
@@ -129,3 +129,22 @@ class ReceiverNoise:
         np.multiply(p[:dy, dx:], a, out=out[h1:, :w1])
         np.multiply(p[:dy, :dx], a, out=out[h1:, w1:])
         return out
+
+    def added_to(
+        self,
+        field: np.ndarray,
+        sig_ax: float,
+        sig_lat: float,
+        seed: int,
+        frame: int,
+        amplitude: float = 1.0,
+    ) -> np.ndarray:
+        """field + self.frame(...) of the field's size, a new image (the same values), in
+        bands of rows over both cores (husp.scanner.banded): the kept field is left as it
+        was."""
+        height, width = field.shape
+        if width < 1 or height < 1:
+            raise ValueError(f"receiver noise of {width} x {height} pixels")
+        p = self._period(width, height, sig_ax, sig_lat, seed)
+        dy, dx = frame_offset(frame, seed, width, height)
+        return banded.add_rolled(field, p, dy, dx, amplitude)

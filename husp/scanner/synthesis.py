@@ -55,7 +55,7 @@ from husp.cases.format.echo import ECHO_DB_STEP, code_to_amplitude_lut
 from husp.cases.reslice import plane_to_index, reslice
 from husp.cases.volume import Volume
 from husp.phantom.bmode import BModeParams, facets_in_elevation
-from husp.scanner import psf, scatterers, speckle
+from husp.scanner import banded, psf, scatterers, speckle
 from husp.scanner.beyond import extend_below, inside_data
 from husp.scanner.field_cache import FieldCache
 from husp.scanner.receiver_noise import ReceiverNoise
@@ -259,7 +259,7 @@ def scatter(
                                                 engine)  # fmt: skip
             field *= norm
         else:
-            field = scat * (diffuse * norm)
+            field = banded.scale_rows(scat, diffuse, norm)  # scat * (diffuse * norm)
     with timed(clock, "scatter: attenuation"):
         att = attenuate(field, alpha, mm_px, beam.frequency_mhz, path_db_mhz, engine)
     if tissue is None or not tissue.bone.any() or beam.voxel_mm <= 0:
@@ -556,10 +556,15 @@ class Scanner:
             pl = np.minimum(pl, len(self.alpha) - 1)
             path = self.alpha[pl].sum(axis=0, dtype=np.float64) * (step / 10.0)
         with timed(clock, "sample: look-ups"):
-            # np.take: the same values as indexing, at half its cost
-            haze = None if hcode is None else np.take(self.lut, hcode)
-            return (np.take(self.lut, dcode), np.take(self.lut, scode), np.take(self.alpha, lab),
-                    path, self.kinds.at(lab), haze)  # fmt: skip
+            # np.take: the same values as indexing, at half its cost; all in bands of rows
+            k = self.kinds
+            pairs = [(self.lut, dcode), (self.lut, scode), (self.alpha, lab), (k.bone, lab),
+                     (k.lateral_corr_mm, lab), (k.backscatter, lab)]  # fmt: skip
+            if hcode is not None:
+                pairs.append((self.lut, hcode))
+            got = banded.take(pairs)
+            haze = got[6] if hcode is not None else None
+            return (got[0], got[1], got[2], path, scatterers.PixelTissue(*got[3:6]), haze)
 
     def form(
         self,
@@ -600,7 +605,7 @@ class Scanner:
         h, w = field.shape
         with timed(self.clock, "noise"):
             sig_ax, sig_noise = noise_sigmas_px(beam, depths)
-            field = field + self.noise.frame(w, h, sig_ax, sig_noise, self.params.seed + 7919,
-                                             frame, beam.noise)  # fmt: skip
+            field = self.noise.added_to(field, sig_ax, sig_noise, self.params.seed + 7919, frame,
+                                        beam.noise)  # fmt: skip
         with timed(self.clock, "compress"):
             return compress(field, depths, beam, haze, self.kernels)

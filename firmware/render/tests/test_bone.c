@@ -7,6 +7,9 @@
 
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
+
+#include "render/husp_synth.h"
 
 static void test_one_column(void)
 {
@@ -44,6 +47,31 @@ static void test_a_column_that_starts_in_bone_holds_row_0(void)
     HUSP_CHECK(ring[0] == 0 && ring[1] == 1 && surface[0] == 1 && surface[2] == 0);
 }
 
+static void test_bands_of_columns_give_the_whole_images(void)
+{
+    /* 9 rows x 7 columns of mixed bone; columns [0, 3) and [3, 7) through
+     * husp_bone_echo_columns (row stride 7) equal the one-call image exactly */
+    enum { H = 9, W = 7 };
+    uint8_t bone[H * W], s1[H * W], r1[H * W], s2[H * W], r2[H * W];
+    float att[H * W], spec[H * W], o1[H * W], o2[H * W];
+    for (int i = 0; i < H * W; i++) {
+        bone[i] = (uint8_t)(((i * 7919) >> 3) % 3 == 0);
+        att[i] = 1.0f / (float)(1 + i % 13);
+        spec[i] = 0.5f + (float)(i % 5);
+    }
+    int32_t scratch[2 * W];
+    HUSP_CHECK(husp_bone_echo(bone, att, spec, W, H, 1.5, 2, o1, s1, r1, scratch) == 0);
+    HUSP_CHECK(husp_bone_echo_columns(bone, att, spec, W, 3, H, 1.5, 2, o2, s2, r2, scratch) ==
+               0);
+    HUSP_CHECK(husp_bone_echo_columns(bone + 3, att + 3, spec + 3, W, 4, H, 1.5, 2, o2 + 3,
+                                      s2 + 3, r2 + 3, scratch) == 0);
+    for (int i = 0; i < H * W; i++)
+        HUSP_CHECK(o1[i] == o2[i] && s1[i] == s2[i] && r1[i] == r2[i]);
+    /* a stride shorter than the band is refused */
+    HUSP_CHECK(husp_bone_echo_columns(bone, att, spec, 2, 3, H, 1.5, 2, o2, s2, r2, scratch) ==
+               HUSP_BONE_BAD_ARG);
+}
+
 static void test_bad_arguments_are_refused(void)
 {
     uint8_t b[1] = {0}, s[1], g[1];
@@ -64,7 +92,7 @@ static void test_the_phase_keeps_the_echos_magnitude(void)
     float scratch[8];
     const double a[12] = {0.3, 0.1, 0, 5.2, 0.2, 0, 0, 7.7, 0, 0.4, 0, 1.1};
     HUSP_CHECK(husp_bone_phase(field, held, surface, ring, facets, a, 1u, a, 2u, NULL, NULL, 4,
-                               3, 1, scratch) == HUSP_BONE_OK);
+                               3, 1, scratch, NULL, 0) == HUSP_BONE_OK);
     HUSP_CHECK(field[0] == 1.0f && field[1] == 0.0f && field[6] == 4.0f && field[7] == 0.0f);
     HUSP_CHECK_NEAR(hypot(field[2], field[3]), 1.0, 1e-6); /* 2 x 0.5 */
     HUSP_CHECK_NEAR(hypot(field[4], field[5]), 1.5, 1e-6);
@@ -73,22 +101,55 @@ static void test_the_phase_keeps_the_echos_magnitude(void)
     float other[8] = {0};
     const uint8_t both[4] = {0, 0, 1, 0}, none[4] = {0};
     husp_bone_phase(other, held, both, none, facets, a, 2u, a, 1u, NULL, NULL, 4, 3, 1,
-                    scratch);
+                    scratch, NULL, 0);
     HUSP_CHECK(other[4] == field[4] && other[5] == field[5]);
     husp_bone_phase(other, held, both, none, facets, a, 1u, a, 2u, NULL, NULL, 4, 3, 1,
-                    scratch);
+                    scratch, NULL, 0);
     HUSP_CHECK(other[4] != 2.0f * field[4]);
     HUSP_CHECK(husp_bone_phase(NULL, held, surface, ring, facets, a, 1u, a, 2u, NULL, NULL, 4, 0,
-                               1, scratch) == HUSP_BONE_BAD_ARG);
+                               1, scratch, NULL, 0) == HUSP_BONE_BAD_ARG);
     HUSP_CHECK(husp_bone_phase(field, held, surface, ring, facets, a, 1u, a, 2u, field, NULL, 4,
-                               0, 1, scratch) == HUSP_BONE_BAD_ARG); /* one map alone */
+                               0, 1, scratch, NULL, 0) == HUSP_BONE_BAD_ARG); /* one map alone */
+}
+
+static void test_the_phase_is_the_same_through_the_caches(void)
+{
+    /* 40 rows of 50: the surface and ring masks in runs, the two lattices oblique; row by
+     * row through the points' and cells' caches, or without: the same field, exactly */
+    enum { H = 40, W = 50 };
+    static uint8_t surface[H * W], ring[H * W];
+    static float held[H * W], a_field[2 * H * W], b_field[2 * H * W], facets[H];
+    for (int r = 0; r < H; r++) {
+        facets[r] = 0.5f + 0.01f * (float)r;
+        for (int u = 0; u < W; u++) {
+            const int i = r * W + u;
+            surface[i] = (uint8_t)((u + r) % 7 < 3);
+            ring[i] = (uint8_t)(!surface[i] && (u * 3 + r) % 5 == 0);
+            held[i] = 1.0f + (float)(i % 11);
+        }
+    }
+    const double as[12] = {0.11, 0.03, 0, 2.2, 0.02, 0.01, 0, 5.5, 0.04, 0.12, 0, 1.1};
+    const double ar[12] = {0.07, 0.05, 0, 9.2, 0.01, 0.02, 0, 3.5, 0.06, 0.08, 0, 4.1};
+    float scratch[2 * W];
+    const size_t bytes = 2 * husp_synth_cache_bytes();
+    void *caches = malloc(bytes);
+    HUSP_CHECK(caches != NULL);
+    HUSP_CHECK(husp_bone_phase(a_field, held, surface, ring, facets, as, 3u, ar, 4u, NULL, NULL,
+                               W, 2, H, scratch, NULL, 0) == HUSP_BONE_OK);
+    HUSP_CHECK(husp_bone_phase(b_field, held, surface, ring, facets, as, 3u, ar, 4u, NULL, NULL,
+                               W, 2, H, scratch, caches, bytes) == HUSP_BONE_OK);
+    for (int i = 0; i < 2 * H * W; i++)
+        HUSP_CHECK(a_field[i] == b_field[i]);
+    free(caches);
 }
 
 int main(void)
 {
     HUSP_RUN(test_one_column);
     HUSP_RUN(test_a_column_that_starts_in_bone_holds_row_0);
+    HUSP_RUN(test_bands_of_columns_give_the_whole_images);
     HUSP_RUN(test_bad_arguments_are_refused);
     HUSP_RUN(test_the_phase_keeps_the_echos_magnitude);
+    HUSP_RUN(test_the_phase_is_the_same_through_the_caches);
     return husp_test_report();
 }
