@@ -38,12 +38,17 @@ int husp_echo_sample_rows_u8(const uint8_t *const *volumes, int32_t n_volumes,
     uint8_t in[ECHO_CHUNK];
     float c[8][ECHO_CHUNK];
     const size_t total = (size_t)width * (size_t)rows;
+    /* the plain plane's pixel (column, row) of pixel n, followed along (no division a
+     * pixel: it was a fifth of the kernel's time) */
+    int32_t col = 0, row = row0;
     for (size_t n0 = 0; n0 < total; n0 += ECHO_CHUNK) {
         const int32_t m = total - n0 < ECHO_CHUNK ? (int32_t)(total - n0) : ECHO_CHUNK;
         for (int32_t j = 0; j < m; j++) {
             const size_t n = n0 + (size_t)j;
-            const double uu = map_u ? (double)map_u[n] : (double)(n % (size_t)width);
-            const double vv = map_v ? (double)map_v[n] : (double)row0 + (double)(n / (size_t)width);
+            const double uu = map_u ? (double)map_u[n] : (double)col;
+            const double vv = map_v ? (double)map_v[n] : (double)row;
+            if (++col == width)
+                col = 0, row++;
             /* husp_warp_u8's index sums and test, in its order */
             const double x = a[3] + a[0] * uu + a[1] * vv;
             const double y = a[7] + a[4] * uu + a[5] * vv;

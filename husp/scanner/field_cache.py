@@ -71,7 +71,12 @@ class FieldCache:
         return e.field, e.haze
 
     def put(self, key: tuple, arrays: tuple, field: np.ndarray, haze) -> None:
-        copies = tuple(None if x is None else np.array(x, copy=True) for x in arrays)
+        # one copy an array: the map's points on an unzoomed view are the map itself
+        made: dict[int, np.ndarray] = {}
+        for x in arrays:
+            if x is not None and id(x) not in made:
+                made[id(x)] = np.array(x, copy=True)
+        copies = tuple(None if x is None else made[id(x)] for x in arrays)
         entry = _Entry(key, copies, field, haze)
         with self._lock:
             self._entry = entry
