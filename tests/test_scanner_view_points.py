@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from husp.cases import kernel
 from husp.cases.format import ProbeGeometry
 from husp.scanner.state import ConsoleSettings
 from husp.scanner.view import bilinear_on_grid, view_of
@@ -49,15 +50,41 @@ def a_map(seed: int):
         (ConsoleSettings(zoom=2, zoom_centre_mm=(19.0, 25.0)), np.linspace(0.1, 12.0, 40)),
     ],
 )
-def test_the_map_on_the_view_is_map_coordinates_bilinear(console, rows_mm):
+@pytest.mark.parametrize("engine", ["reference", "fast"])
+def test_the_map_on_the_view_is_map_coordinates_bilinear(console, rows_mm, engine):
+    if engine == "fast" and not kernel.available():
+        pytest.skip("render kernels not built")
     view = view_of(PROBE, console)
     map_u, map_v = a_map(3)
-    got = view.points_of(PROBE, map_u, map_v, rows_mm)
+    got = view.points_of(PROBE, map_u, map_v, rows_mm, engine=engine)
     ref = reference_points(view, PROBE, map_u, map_v, rows_mm)
     for g, r in zip(got, ref, strict=True):
-        assert g.shape == r.shape
+        assert g.shape == r.shape and g.dtype == np.float32
         scale = max(1.0, float(np.max(np.abs(r))))
         assert np.max(np.abs(g - r)) <= 2e-7 * scale * 4  # a few float32 ulps
+    if engine == "fast":  # the compiled pass is the numpy code's sums, operation for operation
+        numpy = view.points_of(PROBE, map_u, map_v, rows_mm, engine="reference")
+        for g, r in zip(got, numpy, strict=True):
+            assert np.array_equal(g, r)
+
+
+@pytest.mark.skipif(not kernel.available(), reason="render kernels not built")
+def test_the_compiled_view_points_go_in_bands_and_refuse_odd_maps():
+    """A view large enough for two bands of rows (husp.cases.bands) is the numpy code's too;
+    maps of two shapes are a ValueError."""
+    probe = ProbeGeometry(width_mm=38.0, depth_mm=45.0, mm_per_px=0.063)
+    rng = np.random.default_rng(8)
+    h, w = probe.height_px, probe.width_px
+    v, u = np.mgrid[0:h, 0:w].astype(np.float32)
+    # float32, as the tissue's maps are (the kernel reads them so)
+    map_u = (u + rng.normal(0, 0.5, (h, w))).astype(np.float32)
+    map_v = (v + rng.normal(0, 0.5, (h, w))).astype(np.float32)
+    view = view_of(probe, ConsoleSettings(zoom=2))
+    fast = view.points_of(probe, map_u, map_v, engine="fast")
+    numpy = view.points_of(probe, map_u, map_v, engine="reference")
+    assert np.array_equal(fast[0], numpy[0]) and np.array_equal(fast[1], numpy[1])
+    with pytest.raises(ValueError, match="view points"):
+        kernel.view_points(map_u, map_v[:-1], np.arange(3.0), np.arange(4.0), 1, 1, 0, 0)
 
 
 def test_the_grid_interpolation_clamps_at_the_edges_and_takes_one_row_images():

@@ -1,10 +1,10 @@
 # husp_render: the image engine's per-frame kernels (docs/image-engine.md §2b): reslice and
 # anisotropy, nearest frame, the render-time image's scatterers (husp_synth), the warped reslice of the compressed tissue,
 # the tissue's sampling map (husp_sampling), outline tracing (husp_contours),
-# the Doppler box (husp_doppler), the fold of a pressed map into the volume (husp_fold), the render-time image's point spread, bone echo and compression (husp_psf, husp_bone, husp_compress), its echo volumes sampled at once (husp_echo_sample), its two-way attenuation (husp_attenuation), its muscle's correlated speckle joined with its textures (husp_muscle). Host builds also make libhusp_render.so, which husp/cases/kernel.py loads.
+# the Doppler box (husp_doppler), the fold of a pressed map into the volume (husp_fold), the render-time image's point spread, bone echo and compression (husp_psf, husp_bone, husp_compress), its echo volumes sampled at once (husp_echo_sample), its two-way attenuation (husp_attenuation), its muscle's correlated speckle joined with its textures (husp_muscle), the sampling map on a console view's pixels (husp_view_points). Host builds also make libhusp_render.so, which husp/cases/kernel.py loads.
 set(HUSP_RENDER_SOURCES husp_reslice.c husp_anisotropy.c husp_nearest.c husp_synth.c husp_warp.c
     husp_sampling.c husp_contours.c husp_doppler.c husp_fold.c husp_psf.c husp_compress.c husp_bone.c
-    husp_echo_sample.c husp_attenuation.c husp_muscle.c)
+    husp_echo_sample.c husp_attenuation.c husp_muscle.c husp_view_points.c)
 
 add_library(husp_render STATIC ${HUSP_RENDER_SOURCES})
 target_include_directories(husp_render PUBLIC ${PROJECT_SOURCE_DIR})
@@ -23,6 +23,8 @@ set_source_files_properties(husp_anisotropy.c PROPERTIES COMPILE_OPTIONS "-fno-m
 # the fold's sums are numpy's, operation for operation (identical rows): no fused
 # multiply-add where the target has one (AArch64, armhf with VFPv4)
 set_source_files_properties(husp_fold.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# the view's points likewise (husp.scanner.view's numpy sums, operation for operation)
+set_source_files_properties(husp_view_points.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 
 if(NOT CMAKE_CROSSCOMPILING)
   add_library(husp_render_shared SHARED ${HUSP_RENDER_SOURCES})
@@ -79,3 +81,6 @@ add_test(NAME render_anisotropy COMMAND test_render_anisotropy)
 add_executable(test_render_echo_sample tests/test_echo_sample.c)
 target_link_libraries(test_render_echo_sample PRIVATE husp_render)
 add_test(NAME render_echo_sample COMMAND test_render_echo_sample)
+add_executable(test_render_view_points tests/test_view_points.c)
+target_link_libraries(test_render_view_points PRIVATE husp_render)
+add_test(NAME render_view_points COMMAND test_render_view_points)

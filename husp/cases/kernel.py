@@ -174,6 +174,10 @@ def load_library() -> ctypes.CDLL:
             lib.husp_muscle_speckle.argtypes = [vp, vp, vp, vp, vp, f32, vp, vp, f32, i32, i32,
                                                 vp]  # fmt: skip
             lib.husp_muscle_speckle.restype = ctypes.c_int
+            f64 = ctypes.c_double
+            lib.husp_view_points.argtypes = [vp, vp, i32, i32, vp, i32, vp, i32, f64, f64, f64,
+                                             f64, vp, vp, vp, vp]  # fmt: skip
+            lib.husp_view_points.restype = ctypes.c_int
             lib.husp_compress_u8.argtypes = [vp, vp, i32, i32, vp, vp, vp, i32, i32, vp]
             lib.husp_compress_u8.restype = ctypes.c_int
             lib.husp_psf_rows.argtypes = [vp, i32, i32, vp, i32, vp, vp]
@@ -557,6 +561,43 @@ def attenuation(
 
     _run_bands(band, w, w * h, "attenuation kernel refused its arguments")
     return att
+
+
+def view_points(
+    map_u: np.ndarray,
+    map_v: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    m0: float,
+    s: float,
+    left: float,
+    top: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The sampling map (map_u, map_v: the base image's (h0, w0)) on a view's grid of base
+    pixels (rows (H,), cols (W,)): (u, v) (H, W) float32 each, in the view's pixels
+    (firmware/render/husp_view_points.c, in bands of rows over both cores):
+    husp.scanner.view.View.points_of."""
+    mu = np.ascontiguousarray(map_u, dtype=np.float32)
+    mv = np.ascontiguousarray(map_v, dtype=np.float32)
+    if mu.ndim != 2 or mv.shape != mu.shape:
+        raise ValueError(f"view points: maps of {mu.shape} and {mv.shape}")
+    r = np.ascontiguousarray(rows, dtype=np.float64).reshape(-1)
+    c = np.ascontiguousarray(cols, dtype=np.float64).reshape(-1)
+    h0, w0 = mu.shape
+    h, w = r.size, c.size
+    u, v = np.empty((h, w), np.float32), np.empty((h, w), np.float32)
+    fn = load_library().husp_view_points
+
+    def band(r0: int, r1: int) -> int:
+        scratch = np.empty(2 * w0 + w, np.float64)
+        iscratch = np.empty(max(2 * w, 1), np.int32)
+        return fn(mu.ctypes.data, mv.ctypes.data, int(h0), int(w0), r[r0:].ctypes.data,
+                  int(r1 - r0), c.ctypes.data, int(w), float(m0), float(s), float(left),
+                  float(top), u[r0:].ctypes.data, v[r0:].ctypes.data, scratch.ctypes.data,
+                  iscratch.ctypes.data)  # fmt: skip
+
+    _run_bands(band, h, h * w, "view points kernel refused its arguments")
+    return u, v
 
 
 def muscle_speckle(

@@ -483,7 +483,7 @@ class Scanner:
         (husp.tissue.deform.SamplingMap of the base image; None: the tissue at rest)."""
         if sampling is None:
             return None
-        return view.points_of(self.case.probe, sampling.u, sampling.v)
+        return view.points_of(self.case.probe, sampling.u, sampling.v, engine=self.kernels)
 
     def sample(
         self,
@@ -551,7 +551,8 @@ class Scanner:
                 pl = reslice(self.labels, above, w, n, order=0, engine=self.kernels)
             else:  # the pressed tissue above the view
                 rows = (np.arange(n) + 0.5) * step
-                pu, pv = view.points_of(self.case.probe, sampling.u, sampling.v, rows)
+                pu, pv = view.points_of(self.case.probe, sampling.u, sampling.v, rows,
+                                        engine=self.kernels)  # fmt: skip
                 pl = warped_reslice(self.labels, plane, pu, pv, order=0, engine=self.kernels)
             pl = np.minimum(pl, len(self.alpha) - 1)
             path = self.alpha[pl].sum(axis=0, dtype=np.float64) * (step / 10.0)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from husp.cases import kernel
 from husp.cases.format import ProbeGeometry
 from husp.scanner.state import ConsoleSettings
 
@@ -59,13 +60,16 @@ class View:
         map_u: np.ndarray,
         map_v: np.ndarray,
         rows_mm: np.ndarray | None = None,
+        engine: str | None = "reference",
     ) -> tuple[np.ndarray, np.ndarray]:
         """Where each pixel of this view shows the plane, in this view's pixels ((u, v),
         (H, W) float32 each), given the sampling map of the case's base image (map_u, map_v:
         the base image's column and row each base pixel shows, husp.tissue.deform). The
         map's displacement is interpolated between base pixels (bilinear); below the base
         image (a deeper view) its deepest row's displacement goes on. `rows_mm`: the depths
-        of the rows wanted (default: this view's rows)."""
+        of the rows wanted (default: this view's rows). The numpy code is the reference;
+        `engine` "fast" runs the same sums in one compiled pass over bands of rows
+        (firmware/render/husp_view_points.c; None: the default engine, husp.cases.kernel)."""
         m0, s = probe.mm_per_px, self.mm_per_px
         h0, w0 = map_u.shape
         if (
@@ -78,6 +82,8 @@ class View:
         z = self.row_depths_mm() if rows_mm is None else np.asarray(rows_mm, dtype=np.float64)
         bu = (self.left_mm + s * np.arange(self.width_px)) / m0  # base pixels
         bv = z / m0
+        if kernel.check_engine(engine) == "fast":
+            return kernel.view_points(map_u, map_v, bv, bu, m0, s, self.left_mm, self.top_mm)
         du = np.asarray(map_u, dtype=np.float64) - np.arange(w0)[None, :]
         dv = np.asarray(map_v, dtype=np.float64) - np.arange(h0)[:, None]
         su = bu[None, :] + bilinear_on_grid(du, bv, bu)
