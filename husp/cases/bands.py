@@ -34,5 +34,8 @@ def run_parts(band: Callable[[int, int], object], parts: list[tuple[int, int]]) 
     a core: their results in order."""
     if len(parts) < 2 or POOL is None:
         return [band(a, b) for a, b in parts] if parts else []
-    futures = [POOL.submit(band, a, b) for a, b in parts]
-    return [f.result() for f in futures]
+    # the first band in the calling thread, which would only wait: one hand-off fewer a
+    # call (on a loaded machine a woken thread can wait milliseconds for a core)
+    futures = [POOL.submit(band, a, b) for a, b in parts[1:]]
+    first = band(*parts[0])
+    return [first] + [f.result() for f in futures]

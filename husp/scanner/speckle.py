@@ -77,9 +77,10 @@ def _fast(fill, width: int, height: int) -> np.ndarray:
     """`fill(row0, rows, out)` over two bands of rows."""
     out = np.empty((height, width), np.complex64)
     mid = height // 2
-    parts = [_POOL.submit(fill, a, b - a, out[a:b]) for a, b in ((0, mid), (mid, height))]
-    for p in parts:
-        p.result()
+    # the second band on the pool, the first in the calling thread (one hand-off)
+    second = _POOL.submit(fill, mid, height - mid, out[mid:])
+    fill(0, mid, out[:mid])
+    second.result()
     return out
 
 
