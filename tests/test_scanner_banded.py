@@ -76,3 +76,29 @@ def test_the_noise_added_to_a_kept_field_is_the_frames_noise(engine):
     for frame in (0, 1, 7):
         want = field + noise.frame(300, 120, 1.5, 4.0, 11, frame, 0.02)
         assert np.array_equal(noise.added_to(field, 1.5, 4.0, 11, frame, 0.02), want)
+
+
+def test_multiply_is_the_product():
+    field = complex_image(7)
+    amp = np.random.default_rng(8).uniform(0, 3, (H, W)).astype(np.float32)
+    got = banded.multiply(field, amp)
+    assert got.dtype == np.complex64 and np.array_equal(got, field * amp)
+    with pytest.raises(ValueError, match="multiply"):
+        banded.multiply(field, amp[:-1])
+
+
+def test_rows_holding_is_each_values_span_of_rows():
+    """Values split across the two bands, one in a single row, one in the first band only,
+    zeros and negatives left out: np.unique and each value's first and last row."""
+    corr = np.zeros((H, W), np.float32)
+    corr[10:40, 5:9] = 1.6
+    corr[250:260, 100] = 1.6  # the same value in the other band: one span over both
+    corr[150, 7] = 0.8  # one row, at the bands' cut
+    corr[20:30, 200:] = 2.5
+    corr[5, 5] = -1.0
+    got = banded.rows_holding(corr)
+    assert list(got) == [float(np.float32(x)) for x in (0.8, 1.6, 2.5)]
+    for v, (first, last) in got.items():
+        rows = np.nonzero((corr == np.float32(v)).any(axis=1))[0]
+        assert (first, last) == (rows[0], rows[-1])
+    assert banded.rows_holding(np.zeros((H, W), np.float32)) == {}

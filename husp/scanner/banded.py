@@ -83,3 +83,41 @@ def scale_rows(field: np.ndarray, amplitude: np.ndarray, row_norm: np.ndarray) -
 
     bands.run(band, h, h * w)
     return field
+
+
+def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a * b ((H, W) each; numpy's result type), a new image."""
+    if a.shape != b.shape or a.ndim != 2:
+        raise ValueError(f"banded multiply: images of {a.shape} and {b.shape}")
+    h, w = a.shape
+    out = np.empty((h, w), np.result_type(a, b))
+
+    def band(r0: int, r1: int) -> None:
+        np.multiply(a[r0:r1], b[r0:r1], out=out[r0:r1])
+
+    bands.run(band, h, h * w)
+    return out
+
+
+def rows_holding(values: np.ndarray) -> dict[float, tuple[int, int]]:
+    """{v: (first row, last row) holding v} for each positive value v of an (H, W) image, in
+    increasing v: np.unique(values[values > 0]) and each one's rows (np.nonzero((values ==
+    v).any(axis=1))), each band's own and then merged."""
+    if values.ndim != 2:
+        raise ValueError(f"rows holding: an image, not {values.shape}")
+    h, w = values.shape
+
+    def band(r0: int, r1: int) -> dict:
+        part = values[r0:r1]
+        found = {}
+        for v in np.unique(part[part > 0]):
+            held = np.nonzero((part == v).any(axis=1))[0]
+            found[v.item()] = (r0 + int(held[0]), r0 + int(held[-1]))
+        return found
+
+    merged: dict[float, tuple[int, int]] = {}
+    for found in bands.run(band, h, h * w):
+        for v, (a, b) in found.items():
+            lo, hi = merged.get(v, (a, b))
+            merged[v] = (min(lo, a), max(hi, b))
+    return dict(sorted(merged.items()))

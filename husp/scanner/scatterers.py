@@ -47,7 +47,7 @@ from scipy import ndimage
 
 from husp.cases import kernel
 from husp.phantom.bmode import BONE_DEPTH_SPREAD_MM, BONE_PHASE_MM, TISSUES, _beam_power_gain
-from husp.scanner import speckle
+from husp.scanner import banded, speckle
 from husp.scanner.psf import axial_taps
 from husp.scanner.speckle import lattice_power
 
@@ -285,13 +285,13 @@ def correlate_across(
     `engine` "fast": the Gaussian along the rows in C (firmware/render/husp_psf.c's row pass,
     scipy's own taps and edge), scipy's the reference."""
     corr_mm = tissue.lateral_corr_mm
-    out = field * diffuse
-    for c in np.unique(corr_mm[corr_mm > 0]):
-        own = corr_mm == c
-        held = np.nonzero(own.any(axis=1))[0]
-        # the span of rows that hold the tissue, as views (the pass is along each row, the
-        # scales a row: a row without it in between changes nothing, it is masked out)
-        rows = slice(int(held[0]), int(held[-1]) + 1)
+    out = banded.multiply(field, diffuse)  # field * diffuse, in bands of rows
+    # each correlation length present and the span of rows that hold it, as views (the
+    # pass is along each row, the scales a row: a row without it in between changes
+    # nothing, it is masked out)
+    for c, (first, last) in banded.rows_holding(corr_mm).items():
+        c = corr_mm.dtype.type(c)
+        rows = slice(first, last + 1)
         sig = float(c) / FWHM_PER_SIGMA / mm_per_px
         sub = field[rows]
         half = int(4 * sig + 1)
@@ -315,7 +315,7 @@ def correlate_across(
                                   diffuse[rows], tissue.backscatter[rows], corr_mm[rows],
                                   float(c), g, scale, TEXTURE_OVER)  # fmt: skip
             continue
-        m = own[rows]
+        m = corr_mm[rows] == c
         at_row = np.nonzero(m)[0]
         # the correlated field at the tissue's pixels only (the same products)
         corr = filtered.astype(np.complex64, copy=False)[m] * scale.astype(np.float32)[at_row]
