@@ -20,6 +20,8 @@ set_source_files_properties(husp_sampling.c PROPERTIES COMPILE_OPTIONS
 # the anisotropy's square root and roundings (sqrtf, lrintf) read no errno: one instruction
 # each where the target has one, the same values
 set_source_files_properties(husp_anisotropy.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# the scatterers' normalisation (1 / sqrtf a pixel) likewise: vectorised over a chunk
+set_source_files_properties(husp_synth.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # the fold's sums are numpy's, operation for operation (identical rows): no fused
 # multiply-add where the target has one (AArch64, armhf with VFPv4)
 set_source_files_properties(husp_fold.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

@@ -111,6 +111,60 @@ static PointCache *point_cache(void *scratch, size_t bytes)
  * column itself or the map's; only where mask[u] is not 0 (mask NULL: everywhere).
  * Neighbouring pixels mostly share a cell (a voxel spans pixels): its eight corners'
  * values are kept until the cell changes. */
+/* Pixels are interpolated in chunks of this many: each one's cell and fractions first
+ * (scalar: the cell changes, the caches), its eight corners copied beside it, then the
+ * weighting over the chunk in one loop the compiler vectorises. */
+enum { SPECKLE_CHUNK = 32 };
+
+/* The corners of the cell at `base`, into cr/ci (the cell held there is `cell`). */
+static void cell_corners(const int64_t base[3], int64_t cell[3], float cr[8], float ci[8],
+                         uint32_t seed, PointCache *pc)
+{
+    const uint32_t bi = (uint32_t)base[0], bj = (uint32_t)base[1], bk = (uint32_t)base[2];
+    const uint32_t cs = slot_of(bi, bj, bk) & (CELL_SLOTS - 1u);
+    if (pc && pc->cell_filled[cs] && pc->ci[cs] == bi && pc->cj[cs] == bj && pc->ck[cs] == bk) {
+        memcpy(cr, pc->corners[cs], 8 * sizeof(float));
+        memcpy(ci, pc->corners[cs] + 8, 8 * sizeof(float));
+        cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
+        return;
+    }
+    /* a step of one cell along one axis (the common case along a row) keeps the four
+     * corners on the face between the two cells: only the far four are hashed */
+    int axis = -1, moved = 0;
+    for (int d = 0; d < 3; d++)
+        if (base[d] != cell[d]) {
+            moved++;
+            axis = d;
+        }
+    int64_t step = axis >= 0 ? base[axis] - cell[axis] : 0;
+    int shared = moved == 1 && (step == 1 || step == -1);
+    float nr[8], ni[8];
+    for (int c = 0; c < 8; c++) {
+        int bit = shared ? (c >> axis) & 1 : 0;
+        if (shared && bit == (step == 1 ? 0 : 1)) {
+            nr[c] = cr[c ^ (1 << axis)];
+            ni[c] = ci[c ^ (1 << axis)];
+        } else {
+            point_value(pc, base[0] + (c & 1), base[1] + ((c >> 1) & 1), base[2] + ((c >> 2) & 1),
+                        seed, &nr[c], &ni[c]);
+        }
+    }
+    memcpy(cr, nr, sizeof nr);
+    memcpy(ci, ni, sizeof ni);
+    cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
+    if (pc) {
+        memcpy(pc->corners[cs], cr, 8 * sizeof(float));
+        memcpy(pc->corners[cs] + 8, ci, 8 * sizeof(float));
+        pc->ci[cs] = bi, pc->cj[cs] = bj, pc->ck[cs] = bk, pc->cell_filled[cs] = 1;
+    }
+}
+
+/* One row of the scatterers: pixel u of it lies on the plane at (pu(u), pv), pu the
+ * column itself or the map's; only where mask[u] is not 0 (mask NULL: everywhere).
+ * Neighbouring pixels mostly share a cell (a voxel spans pixels): its eight corners'
+ * values are kept until the cell changes. The trilinear weighting is seven lerps, axis 0
+ * first (the corners' bit 0), then 1, then 2, divided by the root of the weights' squares'
+ * sum, over a chunk at a time (sqrtf one instruction: the file is built without errno). */
 static void speckle_row(const double a[12], int32_t width, const float *mu, const float *mv,
                         const uint8_t *mask, double v, uint32_t seed, PointCache *pc, float *o)
 {
@@ -119,85 +173,65 @@ static void speckle_row(const double a[12], int32_t width, const float *mu, cons
     /* the plain plane: the row's term of each index once (the same sums, in the same
      * order, as at a mapped point: an identity map gives the plain plane exactly) */
     const double rv[3] = {a[1] * v, a[5] * v, a[9] * v};
-    for (int32_t u = 0; u < width; u++) {
-        if (mask && !mask[u])
-            continue;
-        int64_t base[3];
-        float frac[3];
-        if (mu) {
-            const double pu = (double)mu[u], pv = (double)mv[u];
-            if (!isfinite(pu) || !isfinite(pv)) {
-                o[2 * u] = o[2 * u + 1] = 0.0f; /* no point of the plane: no scatterer */
+    float f0[SPECKLE_CHUNK], f1[SPECKLE_CHUNK], f2[SPECKLE_CHUNK];
+    float kr[8][SPECKLE_CHUNK], ki[8][SPECKLE_CHUNK], sr[SPECKLE_CHUNK], si[SPECKLE_CHUNK];
+    int32_t at[SPECKLE_CHUNK];
+    int32_t u = 0;
+    while (u < width) {
+        int32_t m = 0;
+        for (; u < width && m < SPECKLE_CHUNK; u++) {
+            if (mask && !mask[u])
                 continue;
-            }
-            for (int d = 0; d < 3; d++) {
-                const double x = a[4 * d] * pu + a[4 * d + 1] * pv + a[4 * d + 3];
-                base[d] = floor_index(x);
-                frac[d] = (float)(x - (double)base[d]);
-            }
-        } else {
-            for (int d = 0; d < 3; d++) {
-                const double x = a[4 * d] * (double)u + rv[d] + a[4 * d + 3];
-                base[d] = floor_index(x);
-                frac[d] = (float)(x - (double)base[d]);
-            }
-        }
-        if (base[0] != cell[0] || base[1] != cell[1] || base[2] != cell[2]) {
-            const uint32_t bi = (uint32_t)base[0], bj = (uint32_t)base[1], bk = (uint32_t)base[2];
-            const uint32_t cs = slot_of(bi, bj, bk) & (CELL_SLOTS - 1u);
-            if (pc && pc->cell_filled[cs] && pc->ci[cs] == bi && pc->cj[cs] == bj &&
-                pc->ck[cs] == bk) {
-                memcpy(cr, pc->corners[cs], sizeof cr);
-                memcpy(ci, pc->corners[cs] + 8, sizeof ci);
-                cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
-                goto interpolate;
-            }
-            /* a step of one cell along one axis (the common case along a row) keeps the
-             * four corners on the face between the two cells: only the far four are hashed */
-            int axis = -1, moved = 0;
-            for (int d = 0; d < 3; d++)
-                if (base[d] != cell[d]) {
-                    moved++;
-                    axis = d;
+            int64_t base[3];
+            float frac[3];
+            if (mu) {
+                const double pu = (double)mu[u], pv = (double)mv[u];
+                if (!isfinite(pu) || !isfinite(pv)) {
+                    o[2 * u] = o[2 * u + 1] = 0.0f; /* no point of the plane: no scatterer */
+                    continue;
                 }
-            int64_t step = axis >= 0 ? base[axis] - cell[axis] : 0;
-            int shared = moved == 1 && (step == 1 || step == -1);
-            float nr[8], ni[8];
-            for (int c = 0; c < 8; c++) {
-                int bit = shared ? (c >> axis) & 1 : 0;
-                if (shared && bit == (step == 1 ? 0 : 1)) {
-                    nr[c] = cr[c ^ (1 << axis)];
-                    ni[c] = ci[c ^ (1 << axis)];
-                } else {
-                    point_value(pc, base[0] + (c & 1), base[1] + ((c >> 1) & 1),
-                                base[2] + ((c >> 2) & 1), seed, &nr[c], &ni[c]);
+                for (int d = 0; d < 3; d++) {
+                    const double x = a[4 * d] * pu + a[4 * d + 1] * pv + a[4 * d + 3];
+                    base[d] = floor_index(x);
+                    frac[d] = (float)(x - (double)base[d]);
+                }
+            } else {
+                for (int d = 0; d < 3; d++) {
+                    const double x = a[4 * d] * (double)u + rv[d] + a[4 * d + 3];
+                    base[d] = floor_index(x);
+                    frac[d] = (float)(x - (double)base[d]);
                 }
             }
+            if (base[0] != cell[0] || base[1] != cell[1] || base[2] != cell[2])
+                cell_corners(base, cell, cr, ci, seed, pc);
+            f0[m] = frac[0], f1[m] = frac[1], f2[m] = frac[2];
             for (int c = 0; c < 8; c++)
-                cr[c] = nr[c], ci[c] = ni[c];
-            cell[0] = base[0], cell[1] = base[1], cell[2] = base[2];
-            if (pc) {
-                memcpy(pc->corners[cs], cr, sizeof cr);
-                memcpy(pc->corners[cs] + 8, ci, sizeof ci);
-                pc->ci[cs] = bi, pc->cj[cs] = bj, pc->ck[cs] = bk, pc->cell_filled[cs] = 1;
-            }
+                kr[c][m] = cr[c], ki[c][m] = ci[c];
+            at[m++] = u;
         }
-    interpolate:;
-        float var = 1.0f;
-        for (int d = 0; d < 3; d++)
-            var *= frac[d] * frac[d] + (1.0f - frac[d]) * (1.0f - frac[d]);
-        /* trilinear as seven lerps, axis 0 first (the corners' bit 0), then 1, then 2 */
-        const float f0 = frac[0], f1 = frac[1], f2 = frac[2];
-        const float r0 = cr[0] + (cr[1] - cr[0]) * f0, r1 = cr[2] + (cr[3] - cr[2]) * f0;
-        const float r2 = cr[4] + (cr[5] - cr[4]) * f0, r3 = cr[6] + (cr[7] - cr[6]) * f0;
-        const float i0 = ci[0] + (ci[1] - ci[0]) * f0, i1 = ci[2] + (ci[3] - ci[2]) * f0;
-        const float i2 = ci[4] + (ci[5] - ci[4]) * f0, i3 = ci[6] + (ci[7] - ci[6]) * f0;
-        const float r01 = r0 + (r1 - r0) * f1, r23 = r2 + (r3 - r2) * f1;
-        const float i01 = i0 + (i1 - i0) * f1, i23 = i2 + (i3 - i2) * f1;
-        const float sr = r01 + (r23 - r01) * f2, si = i01 + (i23 - i01) * f2;
-        float norm = 1.0f / sqrtf(var);
-        o[2 * u] = sr * norm;
-        o[2 * u + 1] = si * norm;
+        for (int32_t j = 0; j < m; j++) {
+            const float x0 = f0[j], x1 = f1[j], x2 = f2[j];
+            const float var = (x0 * x0 + (1.0f - x0) * (1.0f - x0)) *
+                              (x1 * x1 + (1.0f - x1) * (1.0f - x1)) *
+                              (x2 * x2 + (1.0f - x2) * (1.0f - x2));
+            const float r0 = kr[0][j] + (kr[1][j] - kr[0][j]) * x0;
+            const float r1 = kr[2][j] + (kr[3][j] - kr[2][j]) * x0;
+            const float r2 = kr[4][j] + (kr[5][j] - kr[4][j]) * x0;
+            const float r3 = kr[6][j] + (kr[7][j] - kr[6][j]) * x0;
+            const float i0 = ki[0][j] + (ki[1][j] - ki[0][j]) * x0;
+            const float i1 = ki[2][j] + (ki[3][j] - ki[2][j]) * x0;
+            const float i2 = ki[4][j] + (ki[5][j] - ki[4][j]) * x0;
+            const float i3 = ki[6][j] + (ki[7][j] - ki[6][j]) * x0;
+            const float r01 = r0 + (r1 - r0) * x1, r23 = r2 + (r3 - r2) * x1;
+            const float i01 = i0 + (i1 - i0) * x1, i23 = i2 + (i3 - i2) * x1;
+            const float norm = 1.0f / sqrtf(var);
+            sr[j] = (r01 + (r23 - r01) * x2) * norm;
+            si[j] = (i01 + (i23 - i01) * x2) * norm;
+        }
+        for (int32_t j = 0; j < m; j++) {
+            o[2 * at[j]] = sr[j];
+            o[2 * at[j] + 1] = si[j];
+        }
     }
 }
 
