@@ -101,3 +101,27 @@ def test_the_kernels_refuse_bad_arguments():
         kernel.psf_lateral(img, np.ones((4, 3), np.float32), np.full(4, 2, np.int32), 3, 7)
     with pytest.raises(ValueError, match="lateral"):  # a negative radius
         kernel.psf_lateral(img, np.ones((4, 3), np.float32), np.full(4, -1, np.int32), 2, 9)
+
+
+@pytest.mark.parametrize("sigma", [4.0, 7.0, 10.8, 21.6])  # by the sums twice, by FFT twice
+@pytest.mark.parametrize("width", [604, 61])  # a row narrower than the FFT's kernel too
+def test_the_row_gaussian_is_scipys_either_way(sigma, width):
+    """psf.rows_gaussian (the muscle's correlation along the rows): scipy's
+    gaussian_filter1d with mode "reflect" to float rounding, by the compiled sums up to
+    ROW_FFT_RADIUS and by FFT beyond, in bands of rows."""
+    from scipy import ndimage
+
+    from husp.scanner.psf import ROW_FFT_RADIUS, axial_taps, rows_gaussian
+
+    rng = np.random.default_rng(int(sigma * 10) + width)
+    x = rng.standard_normal((130, width)) + 1j * rng.standard_normal((130, width))
+    x = x.astype(np.complex64)
+    half = axial_taps(sigma)
+    assert (len(half) - 1 > ROW_FFT_RADIUS) == (sigma > 10.0)
+    got = rows_gaussian(x, half)
+    ref = ndimage.gaussian_filter1d(x.real.astype(np.float64), sigma, axis=1, mode="reflect")
+    ref = ref + 1j * ndimage.gaussian_filter1d(x.imag.astype(np.float64), sigma, axis=1,
+                                               mode="reflect")  # fmt: skip
+    rms = float(np.sqrt(np.mean(np.abs(ref) ** 2)))
+    assert got.shape == x.shape and got.dtype == np.complex64
+    assert np.abs(got - ref).max() <= 1e-5 * rms

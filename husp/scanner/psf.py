@@ -44,6 +44,9 @@ TAIL_SIGMAS = 5.0
 #: the lateral pass by FFT when the sums would take more taps than this a row (the echo's
 #: and the noise's kernels together, on average)
 LATERAL_FFT_TAPS = 40
+#: a symmetric row kernel of more than this radius (pixels) goes by FFT (rows_gaussian):
+#: measured at 600 x 604 px, radius 43 by sums 5.4 ms CPU against 4.7, radius 86 9.4 / 4.9
+ROW_FFT_RADIUS = 32
 _QUADRATURE = np.polynomial.legendre.leggauss(256)
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 8  # the taps of the last few beams (a knob turned back and forth)
@@ -202,3 +205,31 @@ def noise_spread(
         return kernel.psf_lateral(ax, rows, np.full(h, nt.size - 1, np.int32), pad, n)
     _, gain_noise = _spectra(kern, n)
     return _lateral_by_fft(ax, gain_noise, pad, n)
+
+
+def rows_gaussian(image: np.ndarray, half_taps: np.ndarray) -> np.ndarray:
+    """Each row of `image` ((H, W) complex64) through the symmetric kernel `half_taps` (its
+    centre and one side, axial_taps'), its edges reflected with the edge sample repeated
+    (scipy.ndimage's "reflect", numpy.pad's "symmetric"): scipy's gaussian_filter1d along
+    the rows, to float rounding. A kernel up to ROW_FFT_RADIUS by the compiled sums
+    (kernel.psf_rows), a wider one (the muscle's correlation at a zoomed view: radius 86)
+    by FFT, in bands of rows: the padded row's linear convolution with the kernel, taken
+    where it does not wrap."""
+    r = len(half_taps) - 1
+    h, w = image.shape
+    if r <= ROW_FFT_RADIUS:
+        return kernel.psf_rows(image, half_taps)
+    n = sfft.next_fast_len(w + 2 * r)
+    full = np.concatenate([half_taps[:0:-1], half_taps]).astype(np.float32)
+    spectrum = sfft.fft(full, n).astype(np.complex64)
+    out = np.empty((h, w), np.complex64)
+
+    def band(r0: int, r1: int) -> None:
+        padded = np.pad(image[r0:r1], ((0, 0), (r, r)), mode="symmetric")
+        spec = sfft.fft(padded, n, axis=1, workers=1)
+        spec *= spectrum
+        # output j is the convolution at 2 r + j of the padded row: no wrap below n
+        out[r0:r1] = sfft.ifft(spec, axis=1, workers=1)[:, 2 * r : 2 * r + w]
+
+    bands.run(band, h, h * n)
+    return out

@@ -47,7 +47,7 @@ from scipy import ndimage
 
 from husp.cases import kernel
 from husp.phantom.bmode import BONE_DEPTH_SPREAD_MM, BONE_PHASE_MM, TISSUES, _beam_power_gain
-from husp.scanner import banded, speckle
+from husp.scanner import banded, psf, speckle
 from husp.scanner.psf import axial_taps
 from husp.scanner.speckle import lattice_power
 
@@ -300,8 +300,8 @@ def correlate_across(
         # back to unit power: the filter's energy, and the interpolated lattice's own
         # correlation (speckle.lattice_power, for an energy-normalised Gaussian)
         p = float((k * k).sum()) * float(lattice_power(sig, px_per_cell)[0])
-        if kernel.check_engine(engine) == "fast":  # scipy's taps and edge, compiled
-            filtered = kernel.psf_rows(sub, axial_taps(sig))
+        if kernel.check_engine(engine) == "fast":  # scipy's taps and edge, compiled (or FFT)
+            filtered = psf.rows_gaussian(sub, axial_taps(sig))
         else:
             filtered = ndimage.gaussian_filter1d(sub.real, sig, axis=1, mode="reflect") + 1j * (
                 ndimage.gaussian_filter1d(sub.imag, sig, axis=1, mode="reflect")
