@@ -28,8 +28,8 @@ uint32_t husp_synth_hash3(int64_t i, int64_t j, int64_t k, uint32_t seed);
  * (husp_synth_cache_bytes() bytes, 4-byte aligned; NULL or smaller: none) holds the values
  * of the lattice points met lately, so that a row's corners shared with the last rows' are
  * not hashed again, and the cells met lately with their eight corners, so that the next
- * rows through a cell take them whole (the same values either way; with both, 8.1 -> 6.0
- * ms a 604 x 477 plane on one core, issue 16). */
+ * rows through a cell take them whole (the same values either way; with both and the
+ * weighting vectorised, 8.1 -> 5.7 ms a 604 x 477 plane on one core, issue 16). */
 int husp_synth_speckle(const double a[12], int32_t width, int32_t row0, int32_t rows,
                        uint32_t seed, float *out, void *scratch, size_t scratch_bytes);
 
