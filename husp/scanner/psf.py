@@ -16,7 +16,9 @@ husp.scanner.synthesis.point_spread, applies in frequency, as two 1-D passes.
   padding. Each row is padded as the reference pads it for its FFT (mirrored, numpy's
   "reflect", into one period, repeated: its convolution is circular), so a kernel wider
   than the padding reads what the reference's reads.
-The noise's lateral kernel is built the same way, one for every row.
+The noise's lateral kernel is built the same way, one for every row. `rows_gaussian` is the
+muscle's correlation along the rows (scipy's gaussian_filter1d): the compiled sums, or an
+FFT for a wide kernel.
 
 The lateral pass is a sum over taps only where that is cheaper than the reference's
 three FFTs a row: a tap costs one pass over the image (about 0.12 ms CPU at 604 x 477 on the
