@@ -117,6 +117,22 @@ static void test_the_point_cache_changes_no_value(void)
         same &= plain[n] == kept[n];
     HUSP_CHECK(same);
     HUSP_CHECK(husp_synth_speckle(a, W, 0, H, 9, kept, cache, 16) == 0); /* too small: none */
+    /* the scratch after a call on seed 9 holds its points and cells: a call on another
+     * seed, or another plane, starts it empty (its values are its own, not seed 9's) */
+    HUSP_CHECK(husp_synth_speckle(a, W, 0, H, 9, kept, cache, sizeof cache) == 0);
+    HUSP_CHECK(husp_synth_speckle(a, W, 0, H, 10, plain, NULL, 0) == 0);
+    HUSP_CHECK(husp_synth_speckle(a, W, 0, H, 10, kept, cache, sizeof cache) == 0);
+    same = 1;
+    for (int n = 0; n < W * H * 2; n++)
+        same &= plain[n] == kept[n];
+    HUSP_CHECK(same);
+    const double b[12] = {0.29, 0.06, 0, 4.2, 0.03, 0.02, 0, -6.5, 0.05, 0.31, 0, 0.3};
+    HUSP_CHECK(husp_synth_speckle(b, W, 0, H, 10, plain, NULL, 0) == 0);
+    HUSP_CHECK(husp_synth_speckle(b, W, 0, H, 10, kept, cache, sizeof cache) == 0);
+    same = 1;
+    for (int n = 0; n < W * H * 2; n++)
+        same &= plain[n] == kept[n];
+    HUSP_CHECK(same);
 }
 
 int main(void)
