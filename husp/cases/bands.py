@@ -37,5 +37,10 @@ def run_parts(band: Callable[[int, int], object], parts: list[tuple[int, int]]) 
     # the first band in the calling thread, which would only wait: one hand-off fewer a
     # call (on a loaded machine a woken thread can wait milliseconds for a core)
     futures = [POOL.submit(band, a, b) for a, b in parts[1:]]
-    first = band(*parts[0])
+    try:
+        first = band(*parts[0])
+    except BaseException:
+        for f in futures:  # the other bands end before the error leaves (their outputs)
+            f.exception()
+        raise
     return [first] + [f.result() for f in futures]
