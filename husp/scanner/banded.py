@@ -20,12 +20,18 @@ def take(pairs: list[tuple[np.ndarray, np.ndarray]]) -> list[np.ndarray]:
     if not pairs:
         return []
     shape = np.shape(pairs[0][1])
+    bounds: dict[int, tuple[int, int]] = {}  # each index image's range, once (one pass each)
     for table, index in pairs:
         if np.shape(index) != shape:
             raise ValueError(f"banded take: index images of {shape} and {np.shape(index)}")
         if np.asarray(index).dtype == np.uint8 and len(table) >= 256:
             continue  # a code: every value is in the table
-        if index.size and (int(index.min()) < 0 or int(index.max()) >= len(table)):
+        if not index.size:
+            continue
+        if id(index) not in bounds:
+            bounds[id(index)] = (int(index.min()), int(index.max()))
+        lo, hi = bounds[id(index)]
+        if lo < 0 or hi >= len(table):
             raise ValueError(f"banded take: an index outside a table of {len(table)}")
     outs = [np.empty(shape, np.asarray(t).dtype) for t, _ in pairs]
     if len(shape) != 2:
