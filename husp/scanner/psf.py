@@ -16,7 +16,9 @@ husp.scanner.synthesis.point_spread, applies in frequency, as two 1-D passes.
   padding. Each row is padded as the reference pads it for its FFT (mirrored, numpy's
   "reflect", into one period, repeated: its convolution is circular), so a kernel wider
   than the padding reads what the reference's reads.
-The noise's lateral kernel is built the same way, one for every row.
+The noise's lateral kernel is built the same way, one for every row. `rows_gaussian` is the
+muscle's correlation along the rows (scipy's gaussian_filter1d): the compiled sums, or an
+FFT for a wide kernel.
 
 The lateral pass is a sum over taps only where that is cheaper than the reference's
 three FFTs a row: a tap costs one pass over the image (about 0.12 ms CPU at 604 x 477 on the
@@ -35,7 +37,7 @@ from collections import OrderedDict
 import numpy as np
 from scipy import fft as sfft
 
-from husp.cases import kernel
+from husp.cases import bands, kernel
 
 #: from this sigma (pixels) on, a row's lateral kernel is the sampled Gaussian
 GAUSS_SIGMA_PX = 2.0
@@ -44,6 +46,9 @@ TAIL_SIGMAS = 5.0
 #: the lateral pass by FFT when the sums would take more taps than this a row (the echo's
 #: and the noise's kernels together, on average)
 LATERAL_FFT_TAPS = 40
+#: a symmetric row kernel of more than this radius (pixels) goes by FFT (rows_gaussian):
+#: measured at 600 x 604 px, radius 43 by sums 5.4 ms CPU against 4.7, radius 86 9.4 / 4.9
+ROW_FFT_RADIUS = 32
 _QUADRATURE = np.polynomial.legendre.leggauss(256)
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 8  # the taps of the last few beams (a knob turned back and forth)
@@ -154,16 +159,37 @@ def point_spread(
                                   ax[1] if noise is not None else None,
                                   kern["noise"])  # fmt: skip
     gain, gain_noise = _spectra(kern, n)
+    return _lateral_by_fft(ax[0], gain, pad, n, None if noise is None else (ax[1], gain_noise))
+
+
+def _lateral_by_fft(
+    image: np.ndarray,
+    gain: np.ndarray,
+    pad: int,
+    n: int,
+    noise: tuple[np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The lateral pass by FFT, the reference's: each row padded (mirrored) to n, its
+    spectrum times its row's `gain` (H, n) (plus the `noise` image's times the noise's one
+    gain (n,)), back, the row's own columns kept. In bands of rows over both cores
+    (husp.cases.bands), each band's padding, transforms and product its own: a row's
+    transform is the same whichever rows go with it."""
+    h, w = image.shape
+    out = np.empty((h, w), np.complex64)
 
     def spectrum(x: np.ndarray) -> np.ndarray:
         row = np.pad(x, ((0, 0), (pad, n - w - pad)), mode="reflect")
-        return sfft.fft(row, axis=1, workers=2)
+        return sfft.fft(row, axis=1, workers=1)
 
-    spec = spectrum(ax[0])
-    spec *= gain
-    if noise is not None:
-        spec += spectrum(ax[1]) * gain_noise[None, :]
-    return sfft.ifft(spec, axis=1, workers=2)[:, pad : pad + w].astype(np.complex64)
+    def band(r0: int, r1: int) -> None:
+        spec = spectrum(image[r0:r1])
+        spec *= gain[r0:r1] if gain.ndim == 2 else gain[None, :]
+        if noise is not None:
+            spec += spectrum(noise[0][r0:r1]) * noise[1][None, :]
+        out[r0:r1] = sfft.ifft(spec, axis=1, workers=1)[:, pad : pad + w]
+
+    bands.run(band, h, h * n)
+    return out
 
 
 def noise_spread(
@@ -180,6 +206,32 @@ def noise_spread(
         rows = np.ascontiguousarray(np.broadcast_to(nt, (h, nt.size)))
         return kernel.psf_lateral(ax, rows, np.full(h, nt.size - 1, np.int32), pad, n)
     _, gain_noise = _spectra(kern, n)
-    row = np.pad(ax, ((0, 0), (pad, n - w - pad)), mode="reflect")
-    spec = sfft.fft(row, axis=1, workers=2) * gain_noise[None, :]
-    return sfft.ifft(spec, axis=1, workers=2)[:, pad : pad + w].astype(np.complex64)
+    return _lateral_by_fft(ax, gain_noise, pad, n)
+
+
+def rows_gaussian(image: np.ndarray, half_taps: np.ndarray) -> np.ndarray:
+    """Each row of `image` ((H, W) complex64) through the symmetric kernel `half_taps` (its
+    centre and one side, axial_taps'), its edges reflected with the edge sample repeated
+    (scipy.ndimage's "reflect", numpy.pad's "symmetric"): scipy's gaussian_filter1d along
+    the rows, to float rounding. A kernel up to ROW_FFT_RADIUS by the compiled sums
+    (kernel.psf_rows), a wider one (the muscle's correlation at a zoomed view: radius 86)
+    by FFT, in bands of rows: the padded row's linear convolution with the kernel, taken
+    where it does not wrap."""
+    r = len(half_taps) - 1
+    h, w = image.shape
+    if r <= ROW_FFT_RADIUS:
+        return kernel.psf_rows(image, half_taps)
+    n = sfft.next_fast_len(w + 2 * r)
+    full = np.concatenate([half_taps[:0:-1], half_taps]).astype(np.float32)
+    spectrum = sfft.fft(full, n).astype(np.complex64)
+    out = np.empty((h, w), np.complex64)
+
+    def band(r0: int, r1: int) -> None:
+        padded = np.pad(image[r0:r1], ((0, 0), (r, r)), mode="symmetric")
+        spec = sfft.fft(padded, n, axis=1, workers=1)
+        spec *= spectrum
+        # output j is the convolution at 2 r + j of the padded row: no wrap below n
+        out[r0:r1] = sfft.ifft(spec, axis=1, workers=1)[:, 2 * r : 2 * r + w]
+
+    bands.run(band, h, h * n)
+    return out
