@@ -29,6 +29,7 @@ reverberation clutter and noise that the TGC keeps even (the shadow's grey, docs
 
 from __future__ import annotations
 
+import copy
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -223,17 +224,50 @@ def _tissue_of(kind: str, tissues: dict[str, Tissue]) -> Tissue:
 def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarray:
     """The complex scattering field s (before attenuation and beam)."""
     rng = np.random.default_rng(params.seed)
-    g = phantom.grid
+    s = _diffuse_speckle(phantom, params, tissues, rng)
+    _add_textures(s, phantom, params, tissues, rng)
+    return s
+
+
+def speckle_and_textures(phantom, params: BModeParams, tissues=TISSUES):
+    """scattering_field()'s s split into (s - t, t): t the textures' additive echoes, s - t
+    the diffuse speckle times the textures' multiplicative part (m a c). The textures are
+    drawn twice from one generator state, the one they start from in scattering_field, onto
+    the speckle and onto a silent field: t is the build's own draw whatever the speckle's
+    draws are (the second run of the whole field with the backscatter silenced lost
+    muscle's correlation, skipped its draw, and took every texture from other random
+    numbers than the build's: docs/phantom.md §3a, §8)."""
+    rng = np.random.default_rng(params.seed)
+    s = _diffuse_speckle(phantom, params, tissues, rng)
+    t = np.zeros_like(s)
+    _add_textures(t, phantom, params, tissues, copy.deepcopy(rng))
+    _add_textures(s, phantom, params, tissues, rng)
+    s -= t
+    return s, t
+
+
+def _diffuse_speckle(phantom, params: BModeParams, tissues, rng) -> np.ndarray:
+    """The unit complex Gaussian speckle times each tissue's backscatter amplitude (muscle's
+    correlated across the beam): the field before its textures, the generator's first
+    draws."""
     lab = phantom.labels
     kinds = [phantom.background] + [s.kind for s in phantom.structures]
     bs = np.array([_tissue_of(k, tissues).backscatter_db for k in kinds], dtype=np.float32)
     amp = (10.0 ** (bs / 20.0)).astype(np.float32)[lab]
     s = complex_gaussian(rng, lab.shape)
-    ds = g.spacing_mm
-    on_bone = _on_bone(lab, kinds, tissues, ds)
-    _correlate_laterally(s, lab, kinds, tissues, g, params, rng)
+    _correlate_laterally(s, lab, kinds, tissues, phantom.grid, params, rng)
     s *= amp
-    del amp
+    return s
+
+
+def _add_textures(s: np.ndarray, phantom, params: BModeParams, tissues, rng) -> None:
+    """Each structure's texture on the field s, in place, in the structures' order: an
+    affine change of s at its voxels (a factor and an added echo) whose draws depend on the
+    anatomy alone, not on s."""
+    g = phantom.grid
+    lab = phantom.labels
+    kinds = [phantom.background] + [s.kind for s in phantom.structures]
+    on_bone = _on_bone(lab, kinds, tissues, g.spacing_mm)
     for st in phantom.structures:
         tex = _tissue_of(st.kind, tissues).texture
         if tex == "none":
@@ -274,7 +308,6 @@ def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarra
                     st.wall_mm,
                     WALL_LEVEL[st.kind],
                 )
-    return s
 
 
 def _own_rng(params: BModeParams, structure) -> np.random.Generator:
@@ -678,20 +711,16 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     """The scattering field of scattering_field() without its speckle: its expected
     amplitude. The field is m * a * c + t (c the unit complex Gaussian speckle, a the
     tissue's backscatter, m the textures' multiplicative part, t their additive echoes),
-    so t is the field of the same seed with every backscatter set to zero, c is the seed's
-    first draw, and the speckle-free amplitude is sqrt(|m a|^2 + |t'|^2), t' the textures
-    after the elevational beam along y (the limb's axis): a texture coherent along its
+    so t is the textures drawn on a silent field from the build's own generator state
+    (speckle_and_textures), and the speckle-free amplitude is sqrt(|m a|^2 + |t'|^2), t'
+    the textures after the elevational beam along y (the limb's axis): a texture coherent along its
     fibres (fibrils, septa, fascicles run along y) sums coherently across the beam's
     thickness and is that much brighter than diffuse scatter, which the 2-D beam of the
     render time (husp.scanner.synthesis) cannot see; and times its coherence factor across
     the image (x, _lateral_coherence): the render's beam sums the textures as speckle, so a
     sheet coherent along x (epimysium, septa) would lose what the build's beam gains on it
     (docs/phantom.md §3a); the diffuse part keeps its power."""
-    silent = {k: Tissue(t.impedance_mrayl, t.alpha_db_cm_mhz, -np.inf, t.texture)
-              for k, t in tissues.items()}  # fmt: skip
-    s = scattering_field(phantom, params, tissues)
-    t = scattering_field(phantom, params, silent)
-    s -= t
+    s, t = speckle_and_textures(phantom, params, tissues)
     # the diffuse part's expected power: its local mean over 3 voxels a side. Not |s| over
     # the speckle's own draw: the speckle is no longer one draw per voxel (muscle's is
     # correlated across the beam, docs/phantom.md §8), and a unit-power field's local mean
@@ -703,7 +732,8 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     ta = np.abs(t)
     ta *= _lateral_coherence(t, phantom.grid, params)
     del t
-    ma += ta * ta
+    ta *= ta
+    ma += textures_along_the_beam(ta)
     del ta
     diffuse = np.sqrt(ma, out=ma)
     zmap, alpha = impedance_and_attenuation(phantom, tissues)
@@ -714,6 +744,28 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     spec *= trans
     amp = np.abs(spec).astype(np.float32)
     return EchoAmplitude(diffuse, amp, label_attenuation(phantom, tissues), haze)
+
+
+#: the textures' power is spread down the beam over these voxels (unit sum) before it is
+#: stored. The render time interpolates the stored echo between voxel centres in dB (the
+#: codes' trilinear reslice), which takes the logarithmic mean of two powers p and q,
+#: (q - p) / ln(q / p), not their mean: a sheet thinner than a voxel (the septa, the 0.2 mm
+#: sheath) 20 dB over its neighbours kept 41 % of its power through it, spread so 86 %
+#: (10 dB: 65 and 93 %), and the formed muscle and fascia came out 4-5 dB under the
+#: build's (docs/phantom.md §3a, §8)
+TEXTURE_DEPTH_KERNEL = (0.25, 0.5, 0.25)
+
+
+def textures_along_the_beam(power: np.ndarray) -> np.ndarray:
+    """The textures' power (x, y, z) spread down the beam (z) over TEXTURE_DEPTH_KERNEL:
+    the same power down each column, with smaller steps between voxels, so that the render
+    time's interpolation in dB keeps most of it. Along the beam only: the sheets that echo
+    lie across it, and along y the elevational beam has smoothed the textures already;
+    spread along x as well, the forearm's formed muscle read 34.5 grey against the build's
+    32.2 (the textures' faint tails fall under husp.scanner.scatterers' split and take the
+    correlated speckle's gain)."""
+    k = np.asarray(TEXTURE_DEPTH_KERNEL, dtype=np.float32)
+    return ndimage.correlate1d(power, k, axis=2, mode="nearest")
 
 
 def _lateral_coherence(t: np.ndarray, grid, params: BModeParams) -> np.ndarray:
