@@ -5,6 +5,8 @@ view, formed from the slab's echo model on the display's pixels, with the build'
 scatterers correlated across the beam, its bone echo heard with the path to the surface
 (husp.scanner.scatterers) and the shadow's haze added after the beam (synthesis.compress)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -66,20 +68,27 @@ MUSCLE_EMD = 8.0
 
 
 def formed_slab_image(slab, params, console=None, x_mm=X_MM, depth_mm=DEPTH_MM,
-                      mm_per_px=DISPLAY_MM_PER_PX):  # fmt: skip
+                      mm_per_px=DISPLAY_MM_PER_PX, long_axis=False, off_vox=0,
+                      echo=None):  # fmt: skip
     """The short-axis plane through the slab's middle formed at render time from its echo
-    model (stored as the case stores it: dB codes), with its labels."""
+    model (stored as the case stores it: dB codes), with its labels. `long_axis`: the plane
+    along the limb (y across the image, x the elevation) through the slab's middle x, and
+    `x_mm` the range of y; `off_vox` voxels off the middle; `echo` the slab's echo model
+    (None: made here)."""
     console = ConsoleSettings() if console is None else console
-    e = bmode.echo_amplitude(slab, params)
+    e = bmode.echo_amplitude(slab, params) if echo is None else echo
     g = slab.grid
-    j = g.shape[1] // 2
+    across = 1 if long_axis else 0  # the grid axis across the image
+    mid = g.shape[1 - across] // 2 + off_vox  # the plane's index along the other one
     xs = np.arange(x_mm[0], x_mm[1], mm_per_px)
     zs = np.arange(0.0, depth_mm, mm_per_px)
-    coords = np.meshgrid((zs) / g.spacing_mm, (xs - g.origin_mm[0]) / g.spacing_mm, indexing="ij")
+    coords = np.meshgrid(zs / g.spacing_mm, (xs - g.origin_mm[across]) / g.spacing_mm,
+                         indexing="ij")  # fmt: skip
     lut = code_to_amplitude_lut()
 
     def plane_of(vol, order):
-        return ndimage.map_coordinates(vol[:, j, :].T, coords, order=order)
+        cut = vol[mid, :, :] if long_axis else vol[:, mid, :]
+        return ndimage.map_coordinates(cut.T, coords, order=order)
 
     diffuse = lut[
         np.clip(
@@ -101,8 +110,8 @@ def formed_slab_image(slab, params, console=None, x_mm=X_MM, depth_mm=DEPTH_MM,
     lab = plane_of(slab.labels, 0)
     # the plane's pixels as fractional voxel indices: the scatterers' lattice
     index = np.zeros((3, 4))
-    index[0, 0] = index[2, 1] = mm_per_px / g.spacing_mm
-    index[0, 3], index[1, 3] = (x_mm[0] - g.origin_mm[0]) / g.spacing_mm, j
+    index[across, 0] = index[2, 1] = mm_per_px / g.spacing_mm
+    index[across, 3], index[1 - across, 3] = (x_mm[0] - g.origin_mm[across]) / g.spacing_mm, mid
     beam = synthesis.beam_of(params, console, depth_mm, depth_mm, g.spacing_mm)
     kinds = TissueKinds.of(slab.structures, len(e.attenuation_db_cm_mhz))
     img = synthesis.form_image(diffuse, specular, e.attenuation_db_cm_mhz.astype(np.float32)[lab],
@@ -112,10 +121,33 @@ def formed_slab_image(slab, params, console=None, x_mm=X_MM, depth_mm=DEPTH_MM,
 
 
 @pytest.fixture(scope="module")
-def wrist_slab():
+def wrist_phantom():
     region = library.REGIONS["wrist"]
-    phantom = region.phantom(region.spacing_mm)
-    return realism.phantom_slab(phantom, Y_MM, 4.0), region.bmode
+    return region.phantom(region.spacing_mm), region.bmode
+
+
+@pytest.fixture(scope="module")
+def wrist_slab(wrist_phantom):
+    phantom, params = wrist_phantom
+    return realism.phantom_slab(phantom, Y_MM, 4.0), params
+
+
+#: the long-axis view: the plane x = LAX_X_MM (through the forearm's deepest muscle at the
+#: short-axis view's y), y over the probe's width about that view's y
+LAX_X_MM = 30.7
+LAX_Y_MM = (Y_MM - PROBE_MM / 2, Y_MM + PROBE_MM / 2)
+
+
+@pytest.fixture(scope="module")
+def long_axis_slab(wrist_phantom):
+    """The wrist cut to |x - LAX_X_MM| <= 4 mm (the long-axis view's elevation)."""
+    phantom, params = wrist_phantom
+    g = phantom.grid
+    cut = g.index_range(0, LAX_X_MM - 4.0, LAX_X_MM + 4.0)
+    origin = (g.origin_mm[0] + g.spacing_mm * cut.start, *g.origin_mm[1:])
+    grid = dataclasses.replace(g, shape=(cut.stop - cut.start, *g.shape[1:]), origin_mm=origin)
+    labels = np.ascontiguousarray(phantom.labels[cut])
+    return dataclasses.replace(phantom, grid=grid, labels=labels), params
 
 
 @pytest.fixture(scope="module")
@@ -166,7 +198,12 @@ def test_formed_fascia_and_muscle_are_as_bright_as_the_built_ones(formed_wrist_s
     speckle, so the echo model carries their coherence factor (bmode._lateral_coherence).
     Without it the formed fascia read 14 % under the built one (110.2 against 128.0 grey at
     the forearm, top_db 39), the muscle 7 % (29.9 against 32.2), and the fascia's mean/SD
-    went out of the band (4.61 against the real 3.68); with it 124.5, 32.1 and 4.20."""
+    went out of the band (4.61 against the real 3.68); with it 124.5, 32.1 and 4.20 -- but
+    carried by a second draw of the textures that the echo model's diffuse part held
+    (bmode.speckle_and_textures). With the build's own draw alone the formed fascia read
+    105.8, the muscle 27.3: the render time interpolates the stored codes in dB, which
+    keeps little of a sheet thinner than a voxel; with the textures' power spread down the
+    beam (bmode.textures_along_the_beam) 130.0 and 32.6 (mean/SD 4.20)."""
     formed = formed_wrist_stats
     built = _slab_stats("wrist forearm SAX")
     for tissue in ("fascia", "muscle"):
@@ -193,3 +230,34 @@ def test_facets_in_elevation_is_what_a_beam_keeps_of_the_cortex_phase(fwhm_mm):
     print(fwhm_mm, kept, expected)
     assert 0.1 < expected < 1.0
     assert abs(kept / expected - 1) < 0.1
+
+
+def test_formed_long_axis_muscle_and_fascia_are_as_bright_as_the_built_ones(long_axis_slab):
+    """In a long-axis view x is the elevation and y the lateral: the echo model's coherence
+    factor along x then gives the gain across the beam's thickness that the 2-D plane
+    cannot, and its elevational filter along y the gain that the render's lateral beam sums
+    again as speckle. Pooled over five planes 0.4 mm apart (one plane's figures move by up
+    to 20 % with the septa it cuts), formed against built: muscle 32.3 against 34.1 grey,
+    fascia 145.3 against 136.5; without the coherence factor 28.1 and 113.5 (-18, -17 %),
+    with the textures unspread down the beam 27.4 and 118.9 (-20, -13 %)."""
+    slab, params = long_axis_slab
+    echo = bmode.echo_amplitude(slab, params)
+    built_volume = bmode.synthesise(slab, params).bmode
+    g = slab.grid
+    ys = np.arange(LAX_Y_MM[0], LAX_Y_MM[1], DISPLAY_MM_PER_PX)
+    zs = np.arange(0.0, DEPTH_MM, DISPLAY_MM_PER_PX)
+    coords = np.meshgrid(zs / g.spacing_mm, (ys - g.origin_mm[1]) / g.spacing_mm, indexing="ij")
+    kinds = {s.label: s.kind for s in slab.structures}
+    masks = {"formed": [], "built": []}
+    for off in (-4, -2, 0, 2, 4):
+        formed, lab = formed_slab_image(slab, params, x_mm=LAX_Y_MM, long_axis=True,
+                                        off_vox=off, echo=echo)  # fmt: skip
+        plane = built_volume[g.shape[0] // 2 + off].T.astype(np.float32)
+        built = np.clip(np.round(ndimage.map_coordinates(plane, coords, order=1)), 0, 255)
+        for name, img in (("formed", formed), ("built", built.astype(np.uint8))):
+            masks[name].append(realism.phantom_masks(img, lab, kinds, DISPLAY_MM_PER_PX))
+    stats = {name: realism.tissue_stats(m) for name, m in masks.items()}
+    for tissue in ("muscle", "fascia"):
+        f, b = (stats[n][tissue].figures()["mean"] for n in ("formed", "built"))
+        print(f"long axis {tissue} mean: formed {f:.1f}, built {b:.1f}")
+        assert abs(f / b - 1) < 0.1, (tissue, f, b)
