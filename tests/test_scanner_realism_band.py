@@ -203,7 +203,7 @@ def test_formed_fascia_and_muscle_are_as_bright_as_the_built_ones(formed_wrist_s
     (bmode.speckle_and_textures). With the build's own draw alone the formed fascia read
     105.8, the muscle 27.3: the render time interpolates the stored codes in dB, which
     keeps little of a sheet thinner than a voxel; with the textures' power spread down the
-    beam (bmode.textures_along_the_beam) 130.0 and 32.6 (mean/SD 4.20)."""
+    beam (bmode.textures_along_the_beam) 127.5 and 31.6 (mean/SD 4.07)."""
     formed = formed_wrist_stats
     built = _slab_stats("wrist forearm SAX")
     for tissue in ("fascia", "muscle"):
@@ -237,8 +237,8 @@ def test_formed_long_axis_muscle_and_fascia_are_as_bright_as_the_built_ones(long
     factor along x then gives the gain across the beam's thickness that the 2-D plane
     cannot, and its elevational filter along y the gain that the render's lateral beam sums
     again as speckle. Pooled over five planes 0.4 mm apart (one plane's figures move by up
-    to 20 % with the septa it cuts), formed against built: muscle 32.3 against 34.1 grey,
-    fascia 145.3 against 136.5; without the coherence factor 28.1 and 113.5 (-18, -17 %),
+    to 20 % with the septa it cuts), formed against built: muscle 31.4 against 34.1 grey,
+    fascia 142.7 against 136.5; without the coherence factor 27.4 and 111.7 (-20, -18 %),
     with the textures unspread down the beam 27.4 and 118.9 (-20, -13 %)."""
     slab, params = long_axis_slab
     echo = bmode.echo_amplitude(slab, params)

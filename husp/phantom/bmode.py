@@ -750,10 +750,11 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
 #: stored. The render time interpolates the stored echo between voxel centres in dB (the
 #: codes' trilinear reslice), which takes the logarithmic mean of two powers p and q,
 #: (q - p) / ln(q / p), not their mean: a sheet thinner than a voxel (the septa, the 0.2 mm
-#: sheath) 20 dB over its neighbours kept 41 % of its power through it, spread so 86 %
-#: (10 dB: 65 and 93 %), and the formed muscle and fascia came out 4-5 dB under the
-#: build's (docs/phantom.md §3a, §8)
-TEXTURE_DEPTH_KERNEL = (0.25, 0.5, 0.25)
+#: sheath) 20 dB over its neighbours kept 41 % of its power through it, spread so 78 %
+#: (10 dB: 65 and 85 %), and the formed muscle and fascia came out 4-5 dB under the
+#: build's. The least spread that gives the build's brightness: 1/4, 1/2, 1/4 kept 86 % but
+#: thickened the skin's entry echo in the formed images (docs/phantom.md §3a, §8)
+TEXTURE_DEPTH_KERNEL = (0.125, 0.75, 0.125)
 
 
 def textures_along_the_beam(power: np.ndarray) -> np.ndarray:
