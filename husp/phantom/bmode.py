@@ -753,7 +753,7 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
 #: sheath) 20 dB over its neighbours kept 41 % of its power through it, spread so 78 %
 #: (10 dB: 65 and 85 %), and the formed muscle and fascia came out 4-5 dB under the
 #: build's. The least spread that gives the build's brightness: 1/4, 1/2, 1/4 kept 86 % but
-#: thickened the skin's entry echo in the formed images (docs/phantom.md §3a, §8)
+#: thickened the formed images' skin entry echo more (docs/phantom.md §3a, §8)
 TEXTURE_DEPTH_KERNEL = (0.125, 0.75, 0.125)
 
 
