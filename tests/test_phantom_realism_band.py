@@ -457,6 +457,8 @@ def test_shadow_measures_read_known_images():
     fresh[81:161] = rng.uniform(20, 60, (80, w))
     fresh_im = realism.Labelled(fresh.astype(np.uint8), masks, mm, line)
     assert abs(realism.shadow_mirrors_above([fresh_im])) < 0.1
+
+
 def test_the_real_line_is_taken_at_its_brightest_row(shared):
     """The real scan's bone line lies at its brightest row (the image smoothed over 0.1 mm
     along the beam) with REAL_LINE_SEARCH_MM, as the phantom's does with 1 mm: the real
