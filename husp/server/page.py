@@ -359,9 +359,14 @@ async def serve_page(request: web.Request) -> web.StreamResponse:
     if not origin_allowed(request):
         log.warning("refused WebSocket from origin %r", request.headers.get("Origin"))
         return json_response(shapes.http_error("origin not allowed"), status=403)
+    # compress=False: aiohttp would otherwise accept the permessage-deflate every browser
+    # offers and deflate each 433 kB frame (zlib, in a worker thread) for Chromium's network
+    # process to inflate: 11 ms of a frame's way to the page on loopback, to save bytes that
+    # cost nothing there (`husp bench socket_floor`, docs/app.md "Timing")
     ws = web.WebSocketResponse(
-        heartbeat=10.0, max_msg_size=MAX_MESSAGE_BYTES, timeout=WS_CLOSE_TIMEOUT_S
-    )
+        heartbeat=10.0, max_msg_size=MAX_MESSAGE_BYTES, timeout=WS_CLOSE_TIMEOUT_S,
+        compress=False,
+    )  # fmt: skip
     await ws.prepare(request)
     client = Page(hub, ws, request.remote or "?")
     budget = TokenBucket(hub.message_rate, hub.message_burst)
