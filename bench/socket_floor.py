@@ -50,7 +50,10 @@ function receiver(url, post) {
   const ws = new WebSocket(url);
   ws.binaryType = "arraybuffer";
   const ping = () => ws.send(JSON.stringify({ type: "ping", t: performance.now() }));
-  ws.onopen = () => { for (let i = 0; i < 20; i++) setTimeout(ping, i * 25); setInterval(ping, 250); };
+  ws.onopen = () => {
+    for (let i = 0; i < 20; i++) setTimeout(ping, i * 25);
+    setInterval(ping, 250);
+  };
   ws.onmessage = (ev) => {
     const now = performance.now();
     if (typeof ev.data === "string") {
@@ -80,9 +83,13 @@ if (q.get("worker") === "1") {
   // the worker transfers each buffer to the page, which says when it had it
   const src = receiver.toString() + "\\nlet done = null;\\n" +
     "onmessage = (ev) => { const d = done; done = null; d?.(ev.data); };\\n" +
-    "receiver(" + JSON.stringify(url) + ", (buf, answer) => { done = answer; postMessage(buf, [buf]); });";
+    "receiver(" + JSON.stringify(url) +
+    ", (buf, answer) => { done = answer; postMessage(buf, [buf]); });";
   const w = new Worker(URL.createObjectURL(new Blob([src], { type: "text/javascript" })));
-  w.onmessage = (ev) => { bytes += ev.data.byteLength; w.postMessage(performance.timeOrigin + performance.now()); };
+  w.onmessage = (ev) => {
+    bytes += ev.data.byteLength;
+    w.postMessage(performance.timeOrigin + performance.now());
+  };
 } else {
   receiver(url, (buf, answer) => { bytes += buf.byteLength; answer(null); });
 }
@@ -226,8 +233,9 @@ def main() -> int:
           "  (page's ping rtt)")  # fmt: skip
     for name, payload in payloads:
         for mode in args.modes:
-            r = asyncio.run(one_run(payload, args.messages, args.period_ms / 1e3,
-                                    deflate=mode == "deflate", worker=mode == "worker"))  # fmt: skip
+            run = one_run(payload, args.messages, args.period_ms / 1e3,
+                          deflate=mode == "deflate", worker=mode == "worker")  # fmt: skip
+            r = asyncio.run(run)
             ms = r["ms"]
             cell = (f"{np.median(ms):6.2f} / {np.percentile(ms, 99):6.2f} / {ms.max():6.2f} ms"
                     if len(ms) else "(nothing received)")  # fmt: skip

@@ -186,7 +186,9 @@ export interface FrameMeta {
   plane: number[][];
   console: FrameConsole | null;
   tissue: TissueState;
-  /** only when the page asked for contours */
+  /** only when the page asked for contours (on the wire each has `points`, its polylines'
+   *  lengths, instead of `polylines`: the points follow the pixels as int32 tenths of a
+   *  pixel, and decodeFrame puts them back here; husp/server/frames.py) */
   contours?: Contour[];
   target: TargetState | null;
   /** only while the page's Doppler is on over a case with flow: its map ends the message */

@@ -2,7 +2,7 @@
 // reconnect with back-off, and a clock estimate so the page can report when it drew a pose
 // in the server's monotonic clock (docs/architecture.md, "Server API").
 
-import type { FrameMeta, PageMessage, PongMessage, ServerMessages } from "./messages";
+import type { Contour, FrameMeta, PageMessage, PongMessage, ServerMessages } from "./messages";
 import type { DopplerMap } from "../doppler/overlay";
 
 export interface Frame {
@@ -133,10 +133,48 @@ export function decodeFrame(buf: ArrayBuffer, receivedMs = 0): Frame | null {
     end -= 2 * cells;
     doppler = { velocity: new Int8Array(buf, end, cells), power: bytes.subarray(end + cells) };
   }
+  // with contours, their points come after the pixels (husp/server/frames.py)
+  if (meta.contours?.length) {
+    end = takeContours(meta, buf, end, 8 + n);
+    if (end < 0) {
+      console.warn("husp: a frame whose contours' points overrun its message");
+      return null;
+    }
+  }
   const body = bytes.subarray(8 + n, end);
   // raw pixels are a view of the message itself: no copy on the way to the canvas
   if (meta.encoding === "raw") return { meta, pixels: body, png: null, receivedMs, doppler };
   // the page reslices it on its GPU (gpu/reslice.ts): no pixels came
   if (meta.encoding === "gpu") return { meta, pixels: null, png: null, receivedMs, doppler };
   return { meta, pixels: null, png: new Blob([body], { type: "image/png" }), receivedMs, doppler };
+}
+
+/** The outlines' points on the wire: int32 (col, row) in tenths of a pixel. */
+const POINT_SCALE = 10;
+
+/** Fills meta.contours' polylines from the points that end at `end` (each contour's JSON
+ *  has only `points`, its polylines' lengths); returns where the points start, or -1 when
+ *  they would start before `first` (the message is not what its JSON says). */
+function takeContours(meta: FrameMeta, buf: ArrayBuffer, end: number, first: number): number {
+  type WireContour = Omit<Contour, "polylines"> & { points: number[] };
+  const wire = meta.contours as unknown as WireContour[];
+  let total = 0;
+  for (const c of wire) for (const k of c.points ?? []) total += k;
+  const start = end - 8 * total;
+  if (!(start >= first)) return -1;
+  // a DataView: little-endian whatever the platform, and at any offset (the pixels before
+  // the points are any number of bytes)
+  const view = new DataView(buf, start, 8 * total);
+  let at = 0;
+  meta.contours = wire.map(({ points, ...head }) => ({
+    ...head,
+    polylines: (points ?? []).map((k) => {
+      const line: number[][] = new Array<number[]>(k);
+      for (let j = 0; j < k; j++, at += 8) {
+        line[j] = [view.getInt32(at, true) / POINT_SCALE, view.getInt32(at + 4, true) / POINT_SCALE];
+      }
+      return line;
+    }),
+  }));
+  return start;
 }
