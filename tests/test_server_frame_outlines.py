@@ -30,7 +30,10 @@ def test_outlines_come_back_exactly_as_the_json_had_them(tiny_library):
     wire = json.loads(data[8 : 8 + n])
     assert all("polylines" not in c for c in wire["contours"])
     got, pixels = decode_frame(data)
-    assert got["contours"] == header["contours"]  # every point to the last bit
+    # every point to the last bit, as the JSON had them (shapes.contour: 0.1 px)
+    as_json = [dict(c, polylines=[np.asarray(p).round(1).tolist() for p in c["polylines"]])
+               for c in header["contours"]]  # fmt: skip
+    assert got["contours"] == as_json
     assert np.array_equal(pixels, image)  # and the image untouched
     # the points as 8 bytes each after the pixels, nothing else
     points = sum(len(p) for c in header["contours"] for p in c["polylines"])

@@ -72,7 +72,8 @@ POINT_SCALE = 10.0
 
 def _contour_bytes(contours: list[dict]) -> tuple[list[dict], bytes]:
     """Each contour's polylines out of the JSON (their lengths in `points`) and all their
-    points as int32 (col, row) tenths of a pixel, in order."""
+    points as int32 (col, row) tenths of a pixel, in order (the 0.1 px the JSON's numbers
+    were rounded to: shapes.contour). Polylines as arrays (shapes.contour_arrays) or lists."""
     heads, parts = [], []
     for c in contours:
         lines = [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in c["polylines"]]

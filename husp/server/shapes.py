@@ -116,6 +116,17 @@ def contour(c) -> dict:
     }
 
 
+def contour_arrays(c) -> dict:
+    """contour() with its polylines kept as (K, 2) float arrays: a frame's outlines, whose
+    points encode_frame sends after the pixels (a list of lists would cost 1 µs a point)."""
+    return {
+        "name": c.structure,
+        "kind": c.kind,
+        "colour": c.colour,
+        "polylines": [np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in c.polylines],
+    }
+
+
 def target(t, check, pp, box: list | None, plane: list) -> dict:
     """The box: target `t`'s check at pose `pp` (TargetCheck), what remains to do."""
     tp = t.pose
@@ -153,7 +164,7 @@ def frame_header(img, plane: list, contours: list | None, target_json: dict | No
         "tissue": tissue(img),
     }
     if contours is not None:
-        meta["contours"] = [contour(c) for c in contours]
+        meta["contours"] = [contour_arrays(c) for c in contours]
     meta["target"] = target_json
     return meta
 
