@@ -53,3 +53,24 @@ def test_a_message_shorter_than_its_json_says_is_refused(tiny_library):
     (n,) = struct.unpack_from("<I", data, 4)
     with pytest.raises(ValueError, match="overrun"):  # cut inside the JSON's promise
         decode_frame(data[: 8 + n + 4])
+
+
+def test_outlines_between_png_pixels_and_a_doppler_map(tiny_library):
+    """The order on the wire: pixels (here a PNG), the outlines' points, the Doppler map
+    last; each decoder finds each part from the JSON."""
+    from husp.scanner.doppler import DopplerMap
+    from husp.server.frames import decode_doppler
+
+    image, header, meta = _frame(tiny_library)
+    rng = np.random.default_rng(0)
+    vel = rng.integers(-127, 128, (3, 5), dtype=np.int8)
+    power = rng.integers(0, 256, (3, 5), dtype=np.uint8)
+    dmap = DopplerMap("colour", (2, 1, 7, 4), (0.0, 0.0, 1.0, 1.0), vel, power, 30.0, 0.0)
+    data = encode_frame(meta, image, "png", dmap)
+    got, pixels = decode_frame(data)
+    assert np.array_equal(pixels, image)
+    assert [len(p) for c in got["contours"] for p in c["polylines"]] == [
+        len(p) for c in header["contours"] for p in c["polylines"]
+    ]
+    head, v, pw = decode_doppler(data)
+    assert np.array_equal(v, vel) and np.array_equal(pw, power)
