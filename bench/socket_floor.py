@@ -17,10 +17,11 @@ page's thread. Each row is one way of receiving:
            page's main thread (its handler then transfers the buffer to the page)
 
 for the bundled case's real frame (the image at its first target, encoded as the server
-sends it: `frame`) and a 1 kB message (`1 kB`), and one real frame at each size given with
-`--sizes` cut to that many bytes.
+sends it: `frame`), a 1 kB message (`1 kB`), and for each size given with `--sizes` (kB) the
+frame's bytes repeated or cut to that many (e.g. 560: a frame with every outline as JSON).
 
     husp bench socket_floor [--messages 300] [--period-ms 33] [--case femoral-triangle-sax]
+                            [--modes deflate plain worker] [--sizes KB ...]
 """
 
 import argparse
@@ -222,11 +223,18 @@ def main() -> int:
     ap.add_argument("--case", default=DEFAULT_CASE, help="the case whose frame is sent")
     ap.add_argument("--modes", nargs="+", choices=["deflate", "plain", "worker"],
                     default=["deflate", "plain", "worker"], help="ways of receiving")  # fmt: skip
+    ap.add_argument("--sizes", type=float, nargs="*", default=[], metavar="KB",
+                    help="also the frame repeated or cut to each of these sizes")  # fmt: skip
     args = ap.parse_args()
     if args.messages < 20:
         ap.error("--messages: at least 20 (the first are a warm-up)")
+    if any(not 0.008 <= kb <= 16000 for kb in args.sizes):
+        ap.error("--sizes: each from 0.008 kB (the message's seq) to 16000 kB")
     frame = real_frame(args.cases, args.case)
     payloads = [("frame", frame), ("1 kB", frame[:1000])]
+    for kb in args.sizes:
+        n = int(kb * 1000)
+        payloads.append((f"{kb:g} kB", (frame * (n // len(frame) + 1))[:n]))
     print("HUSP socket floor: aiohttp on loopback -> headless Chromium, one message in flight")
     print(f"  {deflate_cost(frame)}")
     print(f"{'payload':>10} {'mode':>8} {'kB':>7} {'n':>5}  sent -> received median / p99 / max"
