@@ -41,10 +41,39 @@ function encoded() {
 test("pixels, contours' points and the Doppler map come back as the server sent them", async () => {
   const { decodeFrame } = await importTranspiled("net/socket.ts");
   const f = decodeFrame(encoded());
-  assert.deepEqual([...f.pixels], Array.from({ length: 35 }, (_, i) => i));
+  assert.deepEqual(
+    [...f.pixels],
+    Array.from({ length: 35 }, (_, i) => i),
+  );
   assert.deepEqual(f.meta.contours, [
-    { name: "nerve", kind: "nerve", colour: "#ff0", polylines: [[[0.1, 0.2], [6.9, 4.3], [0.1, 0.2]]] },
-    { name: "vein", kind: "vessel", colour: "#00f", polylines: [[[1, 1], [2.5, -0.7]], [[3.3, 3.3], [4, 4], [5, 1]]] },
+    {
+      name: "nerve",
+      kind: "nerve",
+      colour: "#ff0",
+      polylines: [
+        [
+          [0.1, 0.2],
+          [6.9, 4.3],
+          [0.1, 0.2],
+        ],
+      ],
+    },
+    {
+      name: "vein",
+      kind: "vessel",
+      colour: "#00f",
+      polylines: [
+        [
+          [1, 1],
+          [2.5, -0.7],
+        ],
+        [
+          [3.3, 3.3],
+          [4, 4],
+          [5, 1],
+        ],
+      ],
+    },
   ]);
   assert.deepEqual([...f.doppler.velocity], [-3, 0, 5, 127, -127, 1]);
   assert.deepEqual([...f.doppler.power], [9, 8, 7, 6, 5, 4]);
