@@ -250,7 +250,8 @@ def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarra
                 _fat_texture(s, own, g, rng, box)
             elif tex == "skin":
                 _old_texture_draws(rng, tex, own, g.spacing_mm)
-                skin.add_skin_echo(sub, own, prim, g, box, _own_rng(params, st))
+                skin.add_skin_echo(sub, own, prim, g, box, _own_rng(params, st), params.seed,
+                                   st.label)  # fmt: skip
             elif tex == "muscle":
                 _muscle_texture(sub, own, g, box, rng, st.pennation_deg, on_bone[box])
             elif tex in ("tendon", "ligament"):
@@ -275,6 +276,27 @@ def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarra
                     WALL_LEVEL[st.kind],
                 )
     return s
+
+
+def add_entry_echo(spec: np.ndarray, phantom, params: BModeParams, tissues=TISSUES) -> None:
+    """The skin's coherent entry echo (skin.coherent_entry_echo) added to the specular field
+    `spec`, in place: it is an interface's echo, one phase across the beam, so it goes where
+    the interfaces' echo goes, and the image formed at render time draws it coherent too."""
+    g = phantom.grid
+    sigmas = _beam_sigmas_vox(params, skin.ENTRY_DEPTH_MM, g.spacing_mm)
+    for st in phantom.structures:
+        if _tissue_of(st.kind, tissues).texture != "skin":
+            continue
+        for prim in st.parts:
+            box = box_of(g, prim)
+            if box is None:
+                continue
+            own = phantom.labels[box] == st.label
+            if not own.any():
+                continue
+            idx, amp = skin.coherent_entry_echo(own, prim, g, box, params.seed, st.label, sigmas)
+            sub = spec[box]
+            sub[idx] += amp
 
 
 def _own_rng(params: BModeParams, structure) -> np.random.Generator:
@@ -443,7 +465,7 @@ def impedance_and_attenuation(phantom, tissues=TISSUES):
     z = np.array([_tissue_of(k, tissues).impedance_mrayl for k in kinds], dtype=np.float32)
     a = np.array([_tissue_of(k, tissues).alpha_db_cm_mhz for k in kinds], dtype=np.float32)
     is_skin = np.array([k == "skin" for k in kinds])[phantom.labels]
-    zmap = skin.graded_junction(z[phantom.labels], is_skin, phantom.grid.spacing_mm, 0)
+    zmap = skin.junction_impedance(z[phantom.labels], is_skin)
     return zmap, a[phantom.labels]
 
 
@@ -590,6 +612,13 @@ def _lateral_sigma_vox(params: BModeParams, z_mm: np.ndarray, voxel_mm: float) -
     return np.maximum(params.lateral_fwhm_mm(z_mm) / 2.3548 / voxel_mm, 0.45)
 
 
+def _beam_sigmas_vox(params: BModeParams, z_mm: float, voxel_mm: float):
+    """The beam's Gaussian SDs in voxels (across x, y; along z) at depth `z_mm`, as
+    beamform's."""
+    lat = float(_lateral_sigma_vox(params, np.array([z_mm]), voxel_mm)[0])
+    return lat, lat, max(params.axial_fwhm_mm() / 2.3548 / voxel_mm, 0.45)
+
+
 def beamform(s: np.ndarray, grid, params: BModeParams) -> np.ndarray:
     """Convolve the (attenuated) scattering field with the depth-dependent PSF, in place."""
     ds = grid.spacing_mm
@@ -616,6 +645,7 @@ def synthesise(phantom, params: BModeParams = BModeParams(), tissues=TISSUES) ->
     s = scattering_field(phantom, params, tissues)
     zmap, alpha = impedance_and_attenuation(phantom, tissues)
     spec, trans, haze = specular_and_transmission(zmap, g.spacing_mm, params)
+    add_entry_echo(spec, phantom, params, tissues)
     att = two_way_attenuation(alpha, g.spacing_mm, params.frequency_mhz) * trans
     del alpha, trans
     s *= att
@@ -710,6 +740,7 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     del alpha
     spec, trans, haze = specular_and_transmission(zmap, phantom.grid.spacing_mm, params)
     del zmap
+    add_entry_echo(spec, phantom, params, tissues)
     diffuse *= trans
     spec *= trans
     amp = np.abs(spec).astype(np.float32)
