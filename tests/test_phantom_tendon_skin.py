@@ -230,8 +230,8 @@ def _region_skin(name: str):
 #: the entry echo's figures within 20 % of the real scan's, by region (docs/phantom.md §8
 #: gives the others; its mean/SD: test_skin_entry_echo_is_as_even_as_the_real_one); each
 #: region's fails on the old skin. Out since the tenth tuning (docs/phantom.md §8): the grey
-#: under the entry echo at the wrist (42) and thigh (34 against 59), which the dermis-fat
-#: junction's coherent layer had lifted, and the thigh's lateral ACF (2.55 mm: a coherent
+#: under the entry echo at the wrist (41) and thigh (33 against 59), which the dermis-fat
+#: junction's coherent layer had lifted, and the thigh's lateral ACF (2.50 mm: a coherent
 #: echo under its beam, 1.6 mm wide at the skin)
 SKIN_IN_BAND = {
     # old: ACF lateral 5.48 mm
@@ -278,7 +278,7 @@ def test_skin_figures_find_the_tissue_under_the_probes_own_echo():
 #: the largest rise of the skin's mean depth profile under its entry echo, as a share of
 #: the entry echo's peak: the dermis-fat junction's line. With the impedance passing to
 #: the fat's over 0.2 mm it read 0.073 (wrist), 0.085 (thigh) and 0.22 (shoulder). The
-#: thigh's 0.065 since the tenth tuning is not at the junction (its skin ends 0.6-1.4 mm
+#: thigh's 0.06 since the tenth tuning is not at the junction (its skin ends 0.6-1.4 mm
 #: deep) but in the fat from 1.5 to 2 mm, its first septa over the dark fat, which the
 #: junction's old coherent layer had hidden (docs/phantom.md §8)
 JUNCTION_RISE = {"wrist": 0.04, "thigh": 0.08, "shoulder": 0.12}

@@ -40,10 +40,11 @@ from husp.phantom import textures
 #: probe's echo (docs/phantom.md §8, the tenth tuning)
 ENTRY_DEPTH_MM, ENTRY_HALF_MM, ENTRY_ORDER = 0.4, 0.36, 6
 #: its RMS amplitude at its peak after the beam, re unit speckle (its brightness, a gain
-#: choice: the real band's grey, 119, at the wrist's presets), and the power of its coherent
-#: part over its diffuse part's there (the Rician K factor: the real band varies by 2.5-3.1 dB
-#: across a row at its peak, a Rician of K 3-6 by 3.8-2.6 dB, a speckle by 5.6)
-ENTRY_LEVEL, ENTRY_K = 10.0, 3.0
+#: choice: the real band's grey, 119, at the wrist's presets; 118-121 on its slabs), and
+#: the power of its coherent part over its diffuse part's there (the Rician K factor: the
+#: real band varies by 2.5-3.1 dB across a row at its peak, a Rician of K 3-6 by 3.8-2.6 dB,
+#: a speckle by 5.6)
+ENTRY_LEVEL, ENTRY_K = 9.0, 3.0
 #: its strength along the skin: lognormal SD (dB) and correlation FWHM (mm): the real band's
 #: mean over 4 mm of the footprint varies by 5-7.5 grey, about 1.2 dB
 ENTRY_TEXTURE_DB, ENTRY_TEXTURE_MM = 1.2, 4.0
