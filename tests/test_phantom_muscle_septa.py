@@ -119,3 +119,51 @@ def test_add_septa_searches_only_kept_segments_and_draws_the_same_echo(pennation
     changed = ref != field
     assert changed.sum() > 0.02 * own.sum(), changed.sum()  # the septa are drawn at all
     assert np.array_equal(fast, ref), int((fast != ref).sum())
+
+
+def _streak_direction_deg(power: np.ndarray) -> float:
+    """The direction (deg from y towards +x) in which a texture's (x, y) slices are longest
+    correlated: the principal axis of their mean 2-D autocorrelation's central lobe (over
+    0.3 of its peak), from its second moments."""
+    acf = np.zeros(power.shape[:2])
+    for k in range(power.shape[2]):
+        f = power[:, :, k] - power[:, :, k].mean()
+        spec = np.fft.fft2(f)
+        acf += np.fft.fftshift(np.real(np.fft.ifft2(spec * np.conj(spec))))
+    acf /= acf.max()
+    lobe, _ = ndimage.label(acf > 0.3)
+    centre = lobe[acf.shape[0] // 2, acf.shape[1] // 2]
+    x, y = np.nonzero(lobe == centre)
+    x, y = x - acf.shape[0] // 2, y - acf.shape[1] // 2
+    w = acf[lobe == centre]
+    cxx, cyy, cxy = (w * x * x).sum(), (w * y * y).sum(), (w * x * y).sum()
+    # the principal axis (dx, dy) of [[cxx, cxy], [cxy, cyy]], as an angle from y
+    return float(np.degrees(0.5 * np.arctan2(2 * cxy, cyy - cxx)))
+
+
+@pytest.mark.parametrize("azimuth_deg", [0.0, 40.0, -50.0])
+def test_turned_fibres_lay_their_septa_along_the_fibre_field(azimuth_deg):
+    """A muscle whose fibres run across the limb's axis (StructureDef.fibre_azimuth_deg, the
+    vastus medialis obliquus at 50 deg to the femur, docs/phantom.md §2) has its septa
+    extruded along those fibres, and the fibre field (the render time's anisotropy) says
+    the same direction: seen from above (x, y slices, pennation 0 so a septum keeps its
+    depth) the septa's streaks run within 8 deg of the azimuth. Before, every muscle's
+    septa ran along y whatever its fibres (0 deg at 40 and -50)."""
+    from husp.phantom import fibres
+    from husp.phantom.shapes import Tube
+
+    ds = 0.2
+    grid = Grid.covering((20.0, 20.0, 8.0), ds)
+    structs = [StructureDef("muscle", "muscle", [Tube([(0, 10, 4, 30, 3.5), (20, 10, 4, 30, 3.5)])],
+                            fibre_azimuth_deg=azimuth_deg)]  # fmt: skip
+    phantom = Phantom("test", "none", grid, rasterise(grid, structs), structs, "connective")
+    silent = {k: dataclasses.replace(t, backscatter_db=-np.inf) for k, t in bmode.TISSUES.items()}
+    t = np.abs(bmode.scattering_field(phantom, bmode.BModeParams(seed=7), silent)) ** 2
+    # the septa inside the block, clear of its sheath at the top and bottom
+    inner = t[10:-10, 10:-10, 12:28]
+    assert inner.max() > 0
+    seen = _streak_direction_deg(inner)
+    assert abs(seen - azimuth_deg) < 8.0, seen
+    direction, _ = fibres.fibre_field(phantom, 1)
+    d = direction[direction.shape[0] // 2, direction.shape[1] // 2, 20].astype(float)
+    assert abs(np.degrees(np.arctan2(d[0], d[1])) - azimuth_deg) < 1.0, d

@@ -46,7 +46,9 @@ KIND_COLOUR = {
 class StructureDef:
     """One structure: its name, kind (the case format's vocabulary), colour, label value and
     the primitives (union) that make it; `wall_mm` for vessels, `fascicles` for nerves,
-    `pennation_deg` for muscles (the angle of the fascicles to the limb axis in LAX), `flow`
+    `pennation_deg` for muscles (the angle of the fascicles to the limb axis in LAX),
+    `fibre_azimuth_deg` for a muscle whose fibres run across the limb's axis (y turned about
+    the beam towards +x, husp/phantom/muscle_septa.FibreFrame), `flow`
     for a vessel whose blood moves (husp/phantom/flow.py; the figures: docs/phantom.md),
     `paratenon` for a tendon with no synovial sheath, whose paratenon shows as a bright rim
     (husp/phantom/tendon_texture.py; a sheathed tendon's rim is its thin dark sheath)."""
@@ -60,6 +62,7 @@ class StructureDef:
     wall_mm: float = 0.0
     fascicles: int = 0
     pennation_deg: float = 0.0
+    fibre_azimuth_deg: float = 0.0
     paratenon: bool = False
     flow: VesselFlow | None = None
 

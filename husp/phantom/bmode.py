@@ -252,7 +252,7 @@ def scattering_field(phantom, params: BModeParams, tissues=TISSUES) -> np.ndarra
                 _old_texture_draws(rng, tex, own, g.spacing_mm)
                 skin.add_skin_echo(sub, own, prim, g, box, _own_rng(params, st))
             elif tex == "muscle":
-                _muscle_texture(sub, own, g, box, rng, st.pennation_deg, on_bone[box])
+                _muscle_texture(sub, own, g, box, rng, st, on_bone[box], params)
             elif tex in ("tendon", "ligament"):
                 _old_texture_draws(rng, tex, own, g.spacing_mm)
                 tendon_texture.add_fibrillar_echo(
@@ -375,15 +375,20 @@ def _on_bone(lab, kinds, tissues, ds):
     return ndimage.binary_dilation(bone, iterations=n) & ~bone
 
 
-def _muscle_texture(sub, own, g, box, rng, pennation_deg, on_bone):
+def _muscle_texture(sub, own, g, box, rng, st, on_bone, params):
     """Muscle: hypoechoic fascicles between bright perimysial septa (§3): a broken Voronoi
-    network in the cross-section, extruded along the fibres at the pennation angle."""
+    network in the cross-section, extruded along the fibres at the pennation angle (and
+    across the limb's axis by the structure's fibre azimuth)."""
     ds = g.spacing_mm
     # the septa that face the beam echo (§8: the real muscle's long, thin streaks), each a
-    # thin sheet at its own sub-voxel place (husp/phantom/muscle_septa.py)
-    muscle_septa.add_septa(sub, own, ds, rng, pennation_deg, cell_mm=SEPTA_CELL_MM,
+    # thin sheet at its own sub-voxel place (husp/phantom/muscle_septa.py); fibres turned
+    # across the limb draw their pattern from the structure's own generator
+    turned = st.fibre_azimuth_deg != 0.0
+    muscle_septa.add_septa(sub, own, ds, rng, st.pennation_deg, cell_mm=SEPTA_CELL_MM,
                            aspect=SEPTA_ASPECT, keep=SEPTA_KEEP, sigma_deg=SEPTA_SIGMA_DEG,
-                           phase_mm=SEPTA_PHASE_MM, level=SEPTA_LEVEL)  # fmt: skip
+                           phase_mm=SEPTA_PHASE_MM, level=SEPTA_LEVEL,
+                           azimuth_deg=st.fibre_azimuth_deg,
+                           fibre_rng=_own_rng(params, st) if turned else None)  # fmt: skip
     # epimysium / fascia: a bright sheath at the muscle's border ("crisp fascial
     # borders", reference §1 view 8), a sheet whose echo is coherent along it, so it shows
     # as a continuous bright line rather than a row of speckles (§8)

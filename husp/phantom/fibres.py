@@ -4,7 +4,8 @@ case-format.md §5a).
 
 Fibres run along their tube's centreline (the tangent of its PCHIP path); a muscle's
 fascicles are tilted from it by the pennation angle, the same slope (z falling as y grows)
-the B-mode synthesis extrudes its septa along (bmode._muscle_texture). The bundled cases
+the B-mode synthesis extrudes its septa along (bmode._muscle_texture), turned about the beam
+by the structure's fibre azimuth where its fibres run across the limb's axis. The bundled cases
 store it on the label grid itself (`step` 1), painted on each structure's own voxels, so a
 pixel's direction is exactly its structure's. `step` > 1 stores a grid that many times
 coarser, painted in list order over each structure grown by one coarse cell: 1/step³ of
@@ -50,6 +51,10 @@ def fibre_field(phantom: Phantom, step: int) -> tuple[np.ndarray, np.ndarray]:
                 inside = rho <= grow[None, :, None]
             t = prim.tangent(ys)
             t[:, 2] -= slope * t[:, 1]  # pennate fascicles dip by the pennation angle
+            # and run across the limb's axis by the azimuth (muscle_septa.FibreFrame)
+            a = np.radians(st.fibre_azimuth_deg) if st.kind == "muscle" else 0.0
+            t[:, 0], t[:, 1] = (t[:, 0] * np.cos(a) + t[:, 1] * np.sin(a),
+                                t[:, 1] * np.cos(a) - t[:, 0] * np.sin(a))  # fmt: skip
             t /= np.linalg.norm(t, axis=1, keepdims=True)
             q = np.rint(127.0 * t).astype(np.int8)
             sub = out[box]

@@ -95,12 +95,52 @@ class SeptaPattern:
         return textures.sample_bilinear(self.breaks, cu, cw) > self.breaks_above
 
 
+@dataclass(frozen=True)
+class FibreFrame:
+    """Where a muscle's fibres run in its box: along y turned by `azimuth_deg` about the
+    beam (towards +x), dipping by the pennation angle. A voxel (x, y, z) of the box lies at
+    `across` = x cos a - y sin a + across0 and `along` = x sin a + y cos a + along0 (both
+    >= 0), and the cross-section's depth is w = z + along tan(pennation). At azimuth 0 it is
+    across = x, along = y: the fibres along the limb's axis, as every muscle had them."""
+
+    azimuth_deg: float
+    across0: float
+    along0: float
+    #: the box measured in this frame: (across, along, z) extents in voxels
+    extent: tuple[int, int, int]
+
+    @staticmethod
+    def of(own_shape, azimuth_deg: float = 0.0) -> FibreFrame:
+        nx, ny, nz = own_shape
+        if azimuth_deg == 0.0:
+            return FibreFrame(0.0, 0.0, 0.0, (nx, ny, nz))
+        c, s = np.cos(np.radians(azimuth_deg)), np.sin(np.radians(azimuth_deg))
+        xs, ys = np.array([0, nx - 1, 0, nx - 1]), np.array([0, 0, ny - 1, ny - 1])
+        u, v = xs * c - ys * s, xs * s + ys * c
+        return FibreFrame(
+            float(azimuth_deg),
+            float(-u.min()),
+            float(-v.min()),
+            (int(np.ceil(u.max() - u.min())) + 1, int(np.ceil(v.max() - v.min())) + 1, nz),
+        )
+
+    def coordinates(self, ou: np.ndarray, ov: np.ndarray):
+        """(across (float), along (int voxel index along the fibres)) of box voxels."""
+        if self.azimuth_deg == 0.0:
+            return ou.astype(np.float64), ov
+        c, s = np.cos(np.radians(self.azimuth_deg)), np.sin(np.radians(self.azimuth_deg))
+        across = ou * c - ov * s + self.across0
+        along = np.floor(ou * s + ov * c + self.along0).astype(np.int64)
+        return across, np.clip(along, 0, self.extent[1] - 1)
+
+
 def septa_pattern(rng, own_shape, voxel_mm, pennation_deg, *, cell_mm, aspect, keep,
                   phase_mm) -> SeptaPattern:  # fmt: skip
-    """The pattern of a part whose box is `own_shape` (voxels of `voxel_mm`): cells of about
-    `cell_mm`, `aspect` times wider across than deep, a `keep` share of the septa kept,
-    coherent over `phase_mm`; its random draws in the order of the raster septa it replaced
-    (docs/phantom.md §8: the same cells, now drawn thin)."""
+    """The pattern of a part whose box is `own_shape` (voxels of `voxel_mm`; for fibres
+    turned by an azimuth, FibreFrame.extent): cells of about `cell_mm`, `aspect` times wider
+    across than deep, a `keep` share of the septa kept, coherent over `phase_mm`; its random
+    draws in the order of the raster septa it replaced (docs/phantom.md §8: the same cells,
+    now drawn thin)."""
     ds = voxel_mm
     t = np.tan(np.radians(pennation_deg))
     shape = (own_shape[0] + 8, int(own_shape[2] + own_shape[1] * t) + 8)
@@ -139,25 +179,32 @@ def septa_echo(pattern: SeptaPattern, cu, cw, voxel_mm, aspect, sigma_deg, level
 
 
 def add_septa(sub, own, voxel_mm, rng, pennation_deg, *, cell_mm, aspect, keep, sigma_deg,
-              phase_mm, level) -> None:  # fmt: skip
+              phase_mm, level, azimuth_deg=0.0, fibre_rng=None) -> None:  # fmt: skip
     """Add the septa's coherent echo to the scattering field `sub` (the structure's box,
     voxels of `voxel_mm`) on its own voxels `own`, in place (the pattern: septa_pattern; the
-    echo: septa_echo)."""
-    pattern = septa_pattern(rng, own.shape, voxel_mm, pennation_deg, cell_mm=cell_mm,
-                            aspect=aspect, keep=keep, phase_mm=phase_mm)  # fmt: skip
+    echo: septa_echo). Fibres turned by `azimuth_deg` (FibreFrame) take their pattern from
+    `fibre_rng`, after drawing from `rng` what the pattern along y drew: every later
+    structure's draws stay as they were."""
+    kw = dict(cell_mm=cell_mm, aspect=aspect, keep=keep, phase_mm=phase_mm)
+    frame = FibreFrame.of(own.shape, azimuth_deg)
+    pattern = septa_pattern(rng, own.shape, voxel_mm, pennation_deg, **kw)
+    if azimuth_deg != 0.0:
+        if fibre_rng is None:
+            raise ValueError("add_septa: fibres turned by an azimuth need their own fibre_rng")
+        pattern = septa_pattern(fibre_rng, frame.extent, voxel_mm, pennation_deg, **kw)
     ou, ov, ow = np.nonzero(own)
     if ou.size == 0:
         return
     # the cross-section's coordinates (voxels): across, and down the fibres' slope
-    cw = ow + ov * pattern.slope
+    cu, along = frame.coordinates(ou, ov)
+    cw = ow + along * pattern.slope
     # whether a voxel lies on a kept segment and clear of the breaks does not depend on the
     # cells: test that first, and find the two nearest cells (the k-d tree, most of the
     # septa's time) only for those, about a sixth of the muscle; each voxel's figures are
     # its own, so the echo is bit for bit that of searching every voxel
     # (tests/test_phantom_muscle_septa.py keeps that search as the reference)
-    i = np.flatnonzero(pattern.on_segment(cw, ov))
-    ou, ov, ow, cw = ou[i], ov[i], ow[i], cw[i]
-    cu = ou.astype(np.float64)
+    i = np.flatnonzero(pattern.on_segment(cw, along))
+    ou, ov, ow, cu, cw = ou[i], ov[i], ow[i], cu[i], cw[i]
     i = np.flatnonzero(pattern.clear_of_breaks(cu, cw))
     ou, ov, ow, cu, cw = ou[i], ov[i], ow[i], cu[i], cw[i]
     on, echo = septa_echo(pattern, cu, cw, voxel_mm, aspect, sigma_deg, level)

@@ -31,7 +31,10 @@ def structures() -> list[StructureDef]:
         pennation_deg=10,
     )
     anconeus = StructureDef(
-        "anconeus", "muscle", [Tube([(22, 6, 10, 6, 4), (60, 8, 11, 7, 4)], cap_mm=8)]
+        "anconeus",
+        "muscle",
+        [Tube([(22, 6, 10, 6, 4), (60, 8, 11, 7, 4)], cap_mm=8)],
+        fibre_azimuth_deg=-33.0,
     )
     extensors = StructureDef(
         "extensor muscles",

@@ -41,6 +41,7 @@ def structures() -> list[StructureDef]:
         "muscle",
         [Tube([(0, 50, 12.0, 10, 6.5, -10), (55, 48, 11.0, 8, 5.0, -10)], cap_mm=12)],
         pennation_deg=16,
+        fibre_azimuth_deg=-50.0,
     )
     vi = StructureDef(
         "vastus intermedius",
