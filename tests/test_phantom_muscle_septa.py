@@ -167,3 +167,23 @@ def test_turned_fibres_lay_their_septa_along_the_fibre_field(azimuth_deg):
     direction, _ = fibres.fibre_field(phantom, 1)
     d = direction[direction.shape[0] // 2, direction.shape[1] // 2, 20].astype(float)
     assert abs(np.degrees(np.arctan2(d[0], d[1])) - azimuth_deg) < 1.0, d
+
+
+@pytest.mark.parametrize("azimuth_deg", [0.0, 33.0, -50.0, 90.0])
+def test_fibre_frame_puts_every_voxel_of_the_box_inside_the_pattern(azimuth_deg):
+    """FibreFrame.of(box) turns a box's voxels into (across, along) that all lie inside its
+    `extent`, the pattern's grid (an index past it would wrap or raise), moves one voxel
+    along the fibres by one voxel along `along`, and at azimuth 0 is the box itself."""
+    shape = (37, 81, 12)
+    frame = muscle_septa.FibreFrame.of(shape, azimuth_deg)
+    ou, ov = (a.ravel() for a in np.mgrid[: shape[0], : shape[1]])
+    across, along = frame.coordinates(ou, ov)
+    assert across.min() >= 0 and across.max() <= frame.extent[0] - 1
+    assert along.min() >= 0 and along.max() <= frame.extent[1] - 1
+    a = np.radians(azimuth_deg)
+    step = np.array([np.sin(a), np.cos(a)]) * 10.0  # ten voxels along the fibres
+    c0, v0 = frame.coordinates(np.array([18.0]), np.array([40.0]))
+    c1, v1 = frame.coordinates(np.array([18.0 + step[0]]), np.array([40.0 + step[1]]))
+    assert abs(c1[0] - c0[0]) < 1e-9 and abs(int(v1[0]) - int(v0[0]) - 10) <= 1
+    if azimuth_deg == 0.0:
+        assert frame.extent == shape and np.array_equal(across, ou) and np.array_equal(along, ov)
