@@ -9,6 +9,8 @@ splits the two masks (husp/phantom/realism.phantom_masks):
 - fascia, by the border it lies on (the nearest muscle | the structure across the border):
   pixels, mean, mean/SD, the FWHMs, and its streaks (8-connected runs of the mask) with the
   longest ones' lengths across the image (mm);
+- the fascia's streaks of 2 mm or more, for the real scan and each case: how many, their
+  lengths (median, length-weighted), and the tilt of their 5 mm pieces (streak_tilts);
 
 and, for the real scan and each case, the fascia's and muscle's lateral FWHM as measured
 and with each row's own level along it taken out (`lateral_fwhm_rows_out`): a thin streak
@@ -55,6 +57,34 @@ def lateral_fwhm_rows_out(images: list[realism.Labelled], tissue: str) -> float:
     masks = [im.masks[tissue] for im in sel]
     flat = [rows_level_out(im.pixels, m, im.mm_per_px) for im, m in zip(sel, masks, strict=True)]
     return realism.acf_widths(flat, masks, [im.mm_per_px for im in sel])[1]
+
+
+#: the length across the image (mm) over which a streak's tilt is taken: the real scan's
+#: median streak (5.1 mm), so a long streak and a short one are judged alike
+TILT_PIECE_MM = 5.0
+
+
+def streak_tilts(mask: np.ndarray, mm_per_px: float, min_mm: float = 2.0):
+    """The mask's streaks (8-connected runs at least `min_mm` across): their lengths across
+    the image (mm), and the tilts (deg, signed, + = deeper to the right) of their pieces
+    TILT_PIECE_MM across (a streak's last piece shorter; a piece under `min_mm` dropped),
+    each the least-squares line of its pixels' depth against column."""
+    runs, _ = ndimage.label(mask, structure=np.ones((3, 3)))
+    piece = max(2, int(round(TILT_PIECE_MM / mm_per_px)))
+    least = int(round(min_mm / mm_per_px))
+    lengths, tilts = [], []
+    for i, sl in enumerate(ndimage.find_objects(runs), start=1):
+        if sl is None or sl[1].stop - sl[1].start < least:
+            continue
+        lengths.append((sl[1].stop - sl[1].start) * mm_per_px)
+        r, c = np.nonzero(runs[sl] == i)
+        for c0 in range(0, int(c.max()) + 1, piece):
+            sel = (c >= c0) & (c < c0 + piece)
+            if not sel.any() or np.ptp(c[sel]) + 1 < least:
+                continue
+            slope = np.polyfit(c[sel].astype(float), r[sel].astype(float), 1)[0]
+            tilts.append(float(np.degrees(np.arctan(slope))))
+    return np.array(lengths), np.array(tilts)
 
 
 def _figures(img: np.ndarray, m: np.ndarray, mm_per_px: float) -> str:
@@ -141,10 +171,23 @@ def main(argv=None) -> int:
         st = realism.tissue_stats(images).get(tissue)
         return (st.acf_lateral_mm if st else np.nan), lateral_fwhm_rows_out(images, tissue)
 
+    def course(images) -> str:
+        parts = [streak_tilts(im.masks["fascia"], im.mm_per_px) for im in images
+                 if im.masks.get("fascia") is not None]  # fmt: skip
+        lengths = np.concatenate([p[0] for p in parts] or [np.zeros(0)])
+        tilts = np.concatenate([p[1] for p in parts] or [np.zeros(0)])
+        if not len(lengths):
+            return "fascia streaks: none"
+        return (f"fascia streaks >= 2 mm: {len(lengths)}, median {np.median(lengths):.1f} mm, "
+                f"length-weighted {(lengths**2).sum() / lengths.sum():.1f} mm, longest "
+                f"{lengths.max():.1f}; their {TILT_PIECE_MM:.0f} mm pieces' tilt: |median| "
+                f"{np.median(np.abs(tilts)):.1f} deg, SD {tilts.std():.1f} deg")  # fmt: skip
+
     print("lateral ACF FWHM mm: as measured -> each row's level along it taken out")
     for tissue in ("fascia", "muscle"):
         a, b = lateral(reals, tissue)
         print(f"real {seq.name}: {tissue} {a:.2f} -> {b:.2f}")
+    print(f"real {seq.name}: {course(reals)}")
     for case_dir in args.case:
         try:
             case, ims = phantom_images(case_dir)
@@ -156,6 +199,7 @@ def main(argv=None) -> int:
             "{} {:.2f} -> {:.2f}".format(t, *lateral(labelled, t)) for t in ("fascia", "muscle")
         )
         print(f"\n{case.id}: {said}")
+        print(f"  {course(labelled)}")
         print_case(case, [(tid, im, lab) for tid, im, _, lab in ims])
     return 0
 

@@ -63,3 +63,21 @@ def test_border_of_names_the_muscle_and_what_lies_across_its_border():
     assert near[20, 39] == 1 and other[20, 39] == 2
     assert near[20, 40] == 2 and other[20, 40] == 1
     assert not near[~fascia].any()
+
+
+def test_streak_tilts_reads_each_pieces_tilt_and_the_streaks_lengths():
+    """A streak 20 mm long tilted 7 deg, one level 3 mm long and a speck under 2 mm: two
+    streaks of 20 and 3 mm; the tilted one's four 5 mm pieces at 7 deg, the level one at 0."""
+    mm = 0.05
+    mask = np.zeros((400, 600), bool)
+    cols = np.arange(int(20 / mm))
+    rows = (50 + np.tan(np.radians(7.0)) * cols).astype(int)
+    mask[rows, cols] = True
+    mask[rows + 1, cols] = True
+    mask[300:302, 450 : 450 + int(3 / mm)] = True
+    mask[350, 500:510] = True
+    lengths, tilts = BENCH["streak_tilts"](mask, mm)
+    assert sorted(np.round(lengths, 1)) == [3.0, 20.0]
+    assert len(tilts) == 5
+    assert np.sort(np.abs(tilts))[0] < 0.5
+    assert np.allclose(np.sort(tilts)[1:], 7.0, atol=0.4)

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from husp.cases.format.model import VesselFlow
+from husp.phantom import border_undulation
 from husp.phantom.shapes import Grid, box_of
 
 KINDS = (
@@ -118,6 +119,16 @@ def build_phantom(
     `spacing_mm`, in connective tissue, with its named landmarks."""
     grid = Grid.covering(extent_mm, spacing_mm)
     labels = rasterise(grid, structures)
+    # the muscles' borders undulate (husp/phantom/border_undulation.py): seeded by the name
+    moving = np.array(
+        [True] + [s.kind in border_undulation.MOVING_KINDS for s in structures]
+        + [False] * (256 - 1 - len(structures))
+    )  # fmt: skip
+    bone = np.isin(labels, [i for i, s in enumerate(structures, start=1) if s.kind == "bone"])
+    seed = border_undulation.seed_of(name)
+    moved = border_undulation.undulate(labels, grid, moving, seed, bone)
+    border_undulation.inside_own_boxes(moved, labels, grid, structures)
+    labels = moved
     return Phantom(
         name, side, grid, labels, structures, background="connective", landmarks=dict(landmarks)
     )
