@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from husp.cases.format.model import VesselFlow
+from husp.phantom import border_undulation
 from husp.phantom.shapes import Grid, box_of
 
 KINDS = (
@@ -46,7 +47,9 @@ KIND_COLOUR = {
 class StructureDef:
     """One structure: its name, kind (the case format's vocabulary), colour, label value and
     the primitives (union) that make it; `wall_mm` for vessels, `fascicles` for nerves,
-    `pennation_deg` for muscles (the angle of the fascicles to the limb axis in LAX), `flow`
+    `pennation_deg` for muscles (the angle of the fascicles to the limb axis in LAX),
+    `fibre_azimuth_deg` for a muscle whose fibres run across the limb's axis (y turned about
+    the beam towards +x, husp/phantom/muscle_septa.FibreFrame), `flow`
     for a vessel whose blood moves (husp/phantom/flow.py; the figures: docs/phantom.md),
     `paratenon` for a tendon with no synovial sheath, whose paratenon shows as a bright rim
     (husp/phantom/tendon_texture.py; a sheathed tendon's rim is its thin dark sheath)."""
@@ -60,6 +63,7 @@ class StructureDef:
     wall_mm: float = 0.0
     fascicles: int = 0
     pennation_deg: float = 0.0
+    fibre_azimuth_deg: float = 0.0
     paratenon: bool = False
     flow: VesselFlow | None = None
 
@@ -115,6 +119,16 @@ def build_phantom(
     `spacing_mm`, in connective tissue, with its named landmarks."""
     grid = Grid.covering(extent_mm, spacing_mm)
     labels = rasterise(grid, structures)
+    # the muscles' borders undulate (husp/phantom/border_undulation.py): seeded by the name
+    moving = np.array(
+        [True] + [s.kind in border_undulation.MOVING_KINDS for s in structures]
+        + [False] * (256 - 1 - len(structures))
+    )  # fmt: skip
+    bone = np.isin(labels, [i for i, s in enumerate(structures, start=1) if s.kind == "bone"])
+    seed = border_undulation.seed_of(name)
+    moved = border_undulation.undulate(labels, grid, moving, seed, bone)
+    border_undulation.inside_own_boxes(moved, labels, grid, structures)
+    labels = moved
     return Phantom(
         name, side, grid, labels, structures, background="connective", landmarks=dict(landmarks)
     )
