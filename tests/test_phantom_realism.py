@@ -53,6 +53,20 @@ def test_autocorrelation_counts_only_pairs_inside_an_irregular_mask():
     assert lat == pytest.approx(2.3548 * 5.0 * MM, rel=0.12)
 
 
+def test_a_correlation_longer_than_the_lag_window_is_counted_not_dropped():
+    """Two images pooled: short speckle, and speckle whose lateral FWHM (2.355 x 120 px x
+    0.05 mm = 14 mm; 13 once the local mean is out) outlasts the 6 mm lag window. The long
+    one is measured over longer lags and counted: dropped, the pooled lateral width would
+    read the short one's alone."""
+    short = np.abs(_speckle((300, 600), 2.0, 5.0, seed=4)) ** 2
+    long_ = np.abs(_speckle((300, 1200), 2.0, 120.0, seed=5)) ** 2
+    ones = [np.ones(short.shape, bool), np.ones(long_.shape, bool)]
+    _, alone = realism.acf_widths([long_], [ones[1]], [MM])
+    assert alone == pytest.approx(2.3548 * 120.0 * MM, rel=0.25)
+    _, pooled = realism.acf_widths([short, long_], ones, [MM, MM])
+    assert pooled > 3.0  # the short one alone: 0.59 mm
+
+
 def test_rayleigh_envelope_mean_over_sd():
     env = np.abs(_speckle((400, 400), 1.5, 3.0, seed=2))
     grey = np.clip(env * (60.0 / env.mean()), 0, 255).astype(np.uint8)

@@ -120,15 +120,15 @@ def fwhm_of_profile(profile: np.ndarray, spacing_mm: float) -> float:
 def acf_widths(
     images: list[np.ndarray], masks: list[np.ndarray], mm_per_px: list[float], max_lag_mm=6.0
 ) -> tuple[float, float]:
-    """Axial and lateral autocorrelation FWHM (mm), the pair-weighted mean over the images."""
+    """Axial and lateral autocorrelation FWHM (mm), the pair-weighted mean over the images.
+    An image whose correlation has not fallen to half within `max_lag_mm` is measured again
+    over lags twice as long, up to half the image's longer side (a level streak across the
+    whole view reads so): dropping it would leave the longest correlations out of the mean."""
     ax, lat, wts = [], [], []
     for img, m, s in zip(images, masks, mm_per_px, strict=True):
         if m.sum() < 16:
             continue
-        lag = max(2, int(round(max_lag_mm / s)))
-        c = masked_autocorrelation(img, m, lag, DETREND_MM / s)
-        a = fwhm_of_profile(c[:, lag], s)
-        b = fwhm_of_profile(c[lag, :], s)
+        a, b = _acf_widths_of(img, m, s, max(2, int(round(max_lag_mm / s))))
         if np.isfinite(a) and np.isfinite(b):
             ax.append(a)
             lat.append(b)
@@ -136,6 +136,19 @@ def acf_widths(
     if not wts:
         return float("nan"), float("nan")
     return float(np.average(ax, weights=wts)), float(np.average(lat, weights=wts))
+
+
+def _acf_widths_of(img: np.ndarray, m: np.ndarray, s: float, lag: int) -> tuple[float, float]:
+    """One image's axial and lateral FWHM (mm), the lags doubled from `lag` until both fall
+    to half or the lags reach half the image."""
+    limit = max(lag, max(img.shape) // 2)
+    while True:
+        c = masked_autocorrelation(img, m, lag, DETREND_MM / s)
+        a = fwhm_of_profile(c[:, lag], s)
+        b = fwhm_of_profile(c[lag, :], s)
+        if (np.isfinite(a) and np.isfinite(b)) or lag >= limit:
+            return a, b
+        lag = min(2 * lag, limit)
 
 
 # ------------------------------------------------------------------ bone line
