@@ -64,6 +64,20 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def stop(browser, server, profile: Path, server_wait_s: float = 10.0) -> None:
+    """End the headless browser (when it was started) and the server (killed when it does
+    not stop within `server_wait_s`), and remove the browser's profile folder."""
+    if browser is not None:
+        browser.terminate()
+        browser.wait(10)
+    server.terminate()
+    try:
+        server.wait(server_wait_s)
+    except subprocess.TimeoutExpired:
+        server.kill()
+    shutil.rmtree(profile, ignore_errors=True)
+
+
 def get_json(url: str, data: bytes | None = None) -> dict:
     with urllib.request.urlopen(url, data=data, timeout=5) as r:
         return json.loads(r.read())
@@ -140,15 +154,7 @@ def measure(
         lat["case"] = cid
         return lat
     finally:
-        if browser is not None:
-            browser.terminate()
-            browser.wait(10)
-        server.terminate()
-        try:
-            server.wait(10)
-        except subprocess.TimeoutExpired:
-            server.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+        stop(browser, server, profile)
 
 
 def _cell(summary: dict) -> str:

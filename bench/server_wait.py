@@ -19,7 +19,6 @@ the frame before still unacknowledged.
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -30,7 +29,7 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "bench"))
-from latency import CHROMIUM, CHROMIUM_ARGS, free_port, get_json, wait_for  # noqa: E402
+from latency import CHROMIUM, CHROMIUM_ARGS, free_port, get_json, stop, wait_for  # noqa: E402
 
 # Run in the server's process before `husp serve`: each step's moment per pose seq, dumped
 # to $HUSP_WAIT_OUT when the server stops.
@@ -114,15 +113,7 @@ def measure(rate: float, seconds: float, cases: Path, case_id: str) -> dict:
         time.sleep(seconds)
         t1 = time.monotonic_ns()
     finally:
-        if browser is not None:
-            browser.terminate()
-            browser.wait(10)
-        server.terminate()
-        try:
-            server.wait(15)
-        except subprocess.TimeoutExpired:
-            server.kill()
-        shutil.rmtree(profile, ignore_errors=True)
+        stop(browser, server, profile, server_wait_s=15.0)
     got = json.loads(out.read_text() or "{}")
     out.unlink(missing_ok=True)
     rows = [s for s in got.get("steps", {}).values()
