@@ -63,3 +63,26 @@ def test_the_frames_target_is_the_same_as_with_traced_outlines():
         assert meta["target"] == want
         seen.add((want["state"], bool(want["structures_missing"]), want["box"] is None))
     assert len(seen) >= 2  # in view and out of view both happened
+
+
+def test_the_compiled_banded_extents_are_find_objects():
+    """The compiled label boxes, cut into bands of rows taken one a core, join into
+    find_objects' boxes: a structure that spans the bands' seam, one in one band only, one
+    absent, in 8 and 16 bits, images large enough to be banded."""
+    from husp.cases import bands, kernel
+
+    if not kernel.available():
+        import pytest
+
+        pytest.skip("the compiled kernels are not built")
+    rng = np.random.default_rng(23)
+    for dtype, (h, w) in ((np.uint8, (400, 300)), (np.uint16, (333, 257)), (np.uint8, (7, 9))):
+        lab = blobs(rng, h, w).astype(dtype)
+        lab[h - 3 :, w // 2] = 5  # only in the last band (blobs has no 5)
+        assert len(bands.edges(h, h * w)) == (1 if h < 20 else bands.WORKERS)
+        fast = label_extents(lab, STRUCTURES, engine="fast")
+        ref = label_extents(lab, STRUCTURES, engine="reference")
+        assert [c.structure for c in fast] == [c.structure for c in ref]
+        assert "s5" in [c.structure for c in fast]
+        for a, b in zip(fast, ref, strict=True):
+            assert np.array_equal(a.polylines[0], b.polylines[0]), (dtype, a.structure)

@@ -187,6 +187,25 @@ class Anisotropy:
         out[vs, us] = np.clip(np.rint(val), 0, 255).astype(pixels.dtype)
         return out
 
+    def shader(self, plane: np.ndarray, engine=None):
+        """apply(pixels, labels, plane, engine) for 8-bit images made band by band
+        (husp.cases.plain_frame shades each band as soon as it is resliced):
+        shade(pixels, labels, start, stop) darkens rows [start, stop) of `pixels` in place,
+        the same grey levels as apply; None where apply's compiled kernel would not run."""
+        c = self._kernel_setup() if kernel.check_engine(engine) == "fast" else None
+        if c is None:
+            return None
+        c, kept = self._for_plane(c, plane)
+        rows = kernel.anisotropy_rows(c)
+
+        def shade(pixels: np.ndarray, labels: np.ndarray, start: int, stop: int,
+                  _kept=kept) -> None:  # fmt: skip
+            if not (pixels.dtype == labels.dtype == np.uint8 and pixels.shape == labels.shape):
+                raise ValueError("shade: 8-bit pixels and labels of one shape")
+            rows(pixels, labels, start, stop)
+
+        return shade
+
     def shader_at(self, plane: np.ndarray, at: tuple[np.ndarray, np.ndarray], engine=None):
         """apply(pixels, labels, plane, engine, at) for 8-bit images made band by band
         (husp.tissue.warp shades each band as soon as it is warped, in its hand-off):

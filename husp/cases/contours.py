@@ -81,6 +81,29 @@ def _label_boxes(lab: np.ndarray) -> list:
     return ndimage.find_objects(lab if lab.dtype.kind == "u" else np.clip(lab, 0, None))
 
 
+def _label_boxes_banded(lab: np.ndarray, n_labels: int) -> list:
+    """kernel.label_boxes(lab, n_labels), the rows cut into bands taken one a core (the
+    kernel releases the GIL) and their boxes joined: the same boxes as one pass."""
+
+    def band(r0: int, r1: int) -> list:
+        return kernel.label_boxes(lab[r0:r1], n_labels)
+
+    parts = bands.edges(lab.shape[0], lab.size)
+    out: list = [None] * max(n_labels - 1, 0)
+    for (r0, _), found in zip(parts, bands.run_parts(band, parts), strict=True):
+        for k, b in enumerate(found):
+            if b is None:
+                continue
+            rows = slice(b[0].start + r0, b[0].stop + r0)
+            if out[k] is None:
+                out[k] = (rows, b[1])
+            else:
+                (a, c) = out[k]
+                out[k] = (slice(min(a.start, rows.start), max(a.stop, rows.stop)),
+                          slice(min(c.start, b[1].start), max(c.stop, b[1].stop)))  # fmt: skip
+    return out
+
+
 def trace_labels(
     labels: np.ndarray, structures: list[Structure], engine: str | None = None
 ) -> list[Contour]:
@@ -126,17 +149,26 @@ def _traced_in_bands(lab: np.ndarray, present: list) -> list[list[np.ndarray]]:
     return [lines for run in bands.run_parts(band, parts) for lines in run]
 
 
-def label_extents(labels: np.ndarray, structures: list[Structure]) -> list[Contour]:
+def label_extents(
+    labels: np.ndarray, structures: list[Structure], engine: str | None = None
+) -> list[Contour]:
     """What the target check needs of the outlines when they are not drawn, without tracing
     them: one Contour per labelled structure present in the (H, W) label image, whose one
     polyline is the rectangle its traced outlines would span. trace_labels' outlines of a
     mask run through the midpoints between its pixels and the background (level 0.5), so
     they span the mask's bounding box grown by half a pixel, clipped to the image; every
-    non-empty mask has an outline (tests/test_case_contours_extents.py)."""
+    non-empty mask has an outline (tests/test_case_contours_extents.py). `engine`: 'fast'
+    (the compiled label boxes, in bands of rows over the cores), 'reference'
+    (ndimage.find_objects), None: fast where built; the same boxes."""
     if labels.size == 0:
         return []
     lab = labels if np.issubdtype(labels.dtype, np.integer) else labels.astype(np.int64)
-    boxes = _label_boxes(lab)
+    if kernel.check_engine(engine) == "fast" and kernel.contours_supports(lab):
+        # every frame's target check takes these boxes: find_objects on one core was the
+        # frame's largest serial step after the render (docs/app.md "The frame's trip")
+        boxes = _label_boxes_banded(lab, max([s.label or 0 for s in structures], default=0) + 1)
+    else:
+        boxes = _label_boxes(lab)
     h, w = lab.shape
     out = []
     for s in structures:

@@ -41,6 +41,7 @@ from husp.cases.geometry import (
 )
 from husp.cases.kernel import check_engine
 from husp.cases.nearest import FrameIndex
+from husp.cases.plain_frame import plain_frame
 from husp.cases.reslice import reslice
 from husp.rotations import matrix_to_euler_zyx, rotation_angle_deg
 from husp.scanner import recorded
@@ -212,10 +213,18 @@ class ImageEngine:
         w, h = self.width_px, self.height_px
         labels = None
         if sampling is None:
-            px = reslice(self.case.volume, plane, w, h, order=1, engine=self.kernels)
-            if self.anisotropy is not None:
-                lab = self.label_image(plane, w, h)
-                px = self.anisotropy.apply(px, lab, plane, engine=self.kernels)
+            # grey, labels and anisotropy in one hand-off to the band pool where it can
+            # (husp.cases.plain_frame); the labels kept for the target check and outlines
+            both = plain_frame(self.case.volume, self.case.labels, self.anisotropy, plane,
+                               w, h, self.kernels)  # fmt: skip
+            if both is not None:
+                px, lab = both
+                self._label_cache = (self._label_key(plane, w, h), lab)
+            else:
+                px = reslice(self.case.volume, plane, w, h, order=1, engine=self.kernels)
+                if self.anisotropy is not None:
+                    lab = self.label_image(plane, w, h)
+                    px = self.anisotropy.apply(px, lab, plane, engine=self.kernels)
         else:  # warped; where the map is the last frame's, its pixels (husp.tissue.frames)
             # tissue pushed up from below the volume: its deepest texture goes on (the
             # labels there stay unknown, as the formed image's)
@@ -419,12 +428,17 @@ class ImageEngine:
         rendered image's `image_to_recording`), `w` x `h` pixels, nearest-resliced: which
         structure each pixel shows. The last one is kept, so the render's anisotropy and the
         contours of the same image reslice the labels once."""
-        key = np.asarray(plane, dtype=np.float64).tobytes() + bytes(f"{w}x{h}", "ascii")
+        key = self._label_key(plane, w, h)
         if self._label_cache is not None and self._label_cache[0] == key:
             return self._label_cache[1]
         lab = reslice(self.case.labels, plane, w, h, order=0, engine=self.kernels)
         self._label_cache = (key, lab)
         return lab
+
+    @staticmethod
+    def _label_key(plane: np.ndarray, w: int, h: int) -> bytes:
+        """label_image's cache key: the plane bit for bit, and the image's size."""
+        return np.asarray(plane, dtype=np.float64).tobytes() + bytes(f"{w}x{h}", "ascii")
 
     # ------------------------------------------------------------------ targets
     def check_target(

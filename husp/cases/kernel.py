@@ -803,6 +803,23 @@ def anisotropy_apply(c: CAnisotropy, pixels: np.ndarray, labels: np.ndarray) -> 
         raise ValueError(f"anisotropy kernel refused its arguments ({rc})")
 
 
+def anisotropy_rows(c: CAnisotropy):
+    """anisotropy_apply one band at a time, for a caller that makes the pixels in bands of
+    its own (husp.cases.plain_frame: each band shaded right after it is resliced, in the
+    same hand-off): shade(pixels, labels, start, stop) darkens rows [start, stop) of
+    `pixels` ((H, W) uint8, C-contiguous, in place) with their `labels`."""
+    fn = load_library().husp_anisotropy_u8
+
+    def shade(pixels: np.ndarray, labels: np.ndarray, start: int, stop: int) -> None:
+        w = pixels.shape[1]
+        rc = fn(ctypes.byref(c), pixels[start:stop].ctypes.data,
+                labels[start:stop].ctypes.data, int(w), start, stop - start)  # fmt: skip
+        if rc != 0:
+            raise ValueError(f"anisotropy kernel refused its arguments ({rc})")
+
+    return shade
+
+
 def anisotropy_apply_at(
     c: CAnisotropy, pixels: np.ndarray, labels: np.ndarray, map_u: np.ndarray, map_v: np.ndarray
 ) -> None:

@@ -51,12 +51,7 @@ def reslice(
     engine = kernel.check_engine(engine)
     a = plane_to_index(volume, image_to_recording)
     data = volume.data
-    # walk the output so that its fastest axis moves through memory in the smallest steps
-    # (e.g. down the beam, when depth runs along the volume's contiguous axis): the same
-    # samples, fewer cache misses
-    strides = np.abs(np.asarray(data.strides, dtype=np.float64))
-    cost_u, cost_v = (float(np.abs(a[:, i]) @ strides) for i in (0, 1))
-    by_rows = cost_u <= cost_v
+    by_rows = walks_rows(data, a)
     if engine == "fast" and kernel.reslice_supports(data) and _fits(fill, data.dtype):
         return _reslice_fast(data, a, int(width), int(height), order, int(fill), not by_rows)
     first, second = (1, 0) if by_rows else (0, 1)  # output index (first, second, 0)
@@ -78,6 +73,16 @@ def reslice(
     parts = bands.run(band, shape[0], shape[0] * shape[1])
     out = parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
     return out if by_rows else np.ascontiguousarray(out.T)
+
+
+def walks_rows(data: np.ndarray, a: np.ndarray) -> bool:
+    """Whether the reslice walks the output along its rows (else down its columns) for the
+    plane a (plane_to_index): so that its fastest axis moves through memory in the smallest
+    steps (e.g. down the beam, when depth runs along the volume's contiguous axis): the same
+    samples, fewer cache misses."""
+    strides = np.abs(np.asarray(data.strides, dtype=np.float64))
+    cost_u, cost_v = (float(np.abs(a[:, i]) @ strides) for i in (0, 1))
+    return cost_u <= cost_v
 
 
 def _fits(fill: float, dtype: np.dtype) -> bool:

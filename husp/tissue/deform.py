@@ -130,6 +130,17 @@ class TissueDeformation:
             with self._lock:
                 self._still = still
             return still
+        if stress <= 0.0 and engine.kernels == "fast" and _grid_supported(volume):
+            # no pressure: only the arteries are wanted, counted on every second row and
+            # column -- those samples alone are resliced (the same nearest samples, bit for
+            # bit), not the whole label image (the warp makes the frame's own labels)
+            step = 2  # arteries_in's
+            even = _grid_labels(volume, plane, np.arange(0, w, step), np.arange(0, h, step), 0)
+            arteries = pulsation.arteries_on_grid(even, self.artery_labels, step)
+            still = _Still(plane.copy(), stress, engine.kernels, (h, w), True, None, arteries)
+            with self._lock:
+                self._still = still
+            return still
         if stress > 0.0:
             # deeper than the image, and marked where the volume ends (no tissue to squeeze)
             ext = h + compression.extra_rows(h)
