@@ -68,3 +68,38 @@ def test_no_one_pass_where_a_kernel_cannot_take_it():
     wide = type(case.labels)(case.labels.data.astype(np.uint16), case.labels.origin,
                              case.labels.spacing, case.labels.directions)  # fmt: skip
     assert plain_frame(case.volume, wide, None, plane, 8, 8, "fast") is None
+
+
+def test_a_still_probe_at_rest_is_shown_the_same_frame_again():
+    case = tendon_case()
+    engine = ImageEngine(case, kernels="fast")
+    pose = case.targets[0].pose
+    first = engine.render(pose)
+    again = engine.render(pose)
+    assert again.pixels is first.pixels  # not resliced again
+    assert not first.pixels.flags.writeable  # kept: no one may change it under the cache
+    moved = engine.render(ProbePose(pose.x_mm + 0.5, pose.y_mm, yaw_deg=pose.yaw_deg))
+    assert moved.pixels is not first.pixels
+    ref_px, _, _ = one_by_one(case, engine.anisotropy, moved.image_to_recording,
+                              engine.width_px, engine.height_px)  # fmt: skip
+    assert np.array_equal(moved.pixels, ref_px)
+
+
+def test_a_beat_with_no_artery_in_view_is_the_plain_frame():
+    """The heartbeat moves nothing where no artery is in view: the frame is the plain one
+    (no warp through an identity map), the same as at end-diastole, and does not pulse."""
+    case = femoral_case()
+    engine = ImageEngine(case, kernels="fast")
+    arteries = engine.tissue.artery_labels
+    tp = case.targets[0].pose
+    for dx in (-30.0, -20.0, 20.0, 30.0):
+        pose = ProbePose(tp.x_mm + dx, tp.y_mm, tp.roll_deg, tp.pitch_deg, tp.yaw_deg)
+        rest = engine.render(pose, ScanState(t_s=0.0))
+        if np.isin(engine.labels_of(rest), arteries).any():
+            continue  # an artery in view: this pose beats
+        beat = engine.render(pose, ScanState(t_s=0.1))
+        assert not beat.pulsing
+        assert beat.pixels is rest.pixels  # the plain frame, kept: not warped again
+        assert engine.labels_of(beat) is engine.labels_of(rest)
+        return
+    pytest.fail("no pose without an artery in view")

@@ -131,6 +131,9 @@ class ImageEngine:
         self.doppler = Doppler.for_case(case)  # None: the case has no flow
         self.tissue = TissueDeformation(case) if case.labels is not None else None
         self._label_cache: tuple[bytes, np.ndarray] | None = None
+        # the last plain frame (husp.cases.plain_frame) and its plane's key: a still probe
+        # over tissue at rest is shown it again, not resliced again
+        self._plain_cache: tuple[bytes, tuple[np.ndarray, np.ndarray]] | None = None
         # a case with an echo model forms its reslice image at render time from the console;
         # 'auto': at the case's own settings the image its build formed with them is resliced
         # instead (the same model, a tenth of the cost), 'always': formed every frame
@@ -212,14 +215,26 @@ class ImageEngine:
             return dataclasses.replace(img, pressure_n=scan.pressure_n, pulsing=pulsing)
         w, h = self.width_px, self.height_px
         labels = None
+        rest = sampling is not None and sampling.at_rest
+        if rest:  # the identity map: the plain frame, the same pixels to the warp's rounding
+            pulsing, sampling = sampling.pulsing, None
         if sampling is None:
             # grey, labels and anisotropy in one hand-off to the band pool where it can
             # (husp.cases.plain_frame); the labels kept for the target check and outlines
-            both = plain_frame(self.case.volume, self.case.labels, self.anisotropy, plane,
-                               w, h, self.kernels)  # fmt: skip
+            key = self._label_key(plane, w, h)
+            last = self._plain_cache
+            if last is not None and last[0] == key:
+                both = last[1]  # a still probe over tissue at rest: the very same frame
+            else:
+                both = plain_frame(self.case.volume, self.case.labels, self.anisotropy,
+                                   plane, w, h, self.kernels)  # fmt: skip
+                if both is not None:
+                    for a in both:  # kept for the next frame: never written again
+                        a.flags.writeable = False
+                    self._plain_cache = (key, both)
             if both is not None:
                 px, lab = both
-                self._label_cache = (self._label_key(plane, w, h), lab)
+                self._label_cache = (key, lab)
             else:
                 px = reslice(self.case.volume, plane, w, h, order=1, engine=self.kernels)
                 if self.anisotropy is not None:
@@ -230,7 +245,8 @@ class ImageEngine:
             # labels there stay unknown, as the formed image's)
             fv = fold_into_data(self.case.volume, plane, sampling.u, sampling.v, self.kernels)
             px, labels = self.tissue.frames.render(self, plane, sampling, fv)
-        pulsing = sampling.pulsing if sampling is not None else self._pulsing(plane)
+        if not rest:
+            pulsing = sampling.pulsing if sampling is not None else self._pulsing(plane)
         p = self.case.probe
         img = RenderedImage(
             pixels=px.astype(np.uint8, copy=False),

@@ -33,6 +33,9 @@ class SamplingMap:
     u: np.ndarray  # (H, W) float32: the plane's column each pixel shows
     v: np.ndarray  # (H, W) float32: the plane's row (depth) each pixel shows
     pulsing: bool  # an artery in view is moved by the heartbeat
+    # nothing moves (no force, no artery in view beats): the map is the identity, and the
+    # engine shows the plain frame (husp.cases.plain_frame) instead of warping through it
+    at_rest: bool = False
 
     def __post_init__(self) -> None:
         # read-only: the engine's last frame keeps them without a copy (husp.tissue.frames)
@@ -82,7 +85,7 @@ class TissueDeformation:
         u = np.broadcast_to(cols, (h, w)).astype(np.float32)
         moved = pulsation.displacement(_shown(arteries, src_v), a, h, w)
         if moved is None:
-            return SamplingMap(u, src_v, pulsing=bool(arteries))
+            return SamplingMap(u, src_v, pulsing=bool(arteries), at_rest=stress <= 0.0)
         du, dv, box = moved
         # the tissue at p came from p - its displacement; composed with the compression
         # inside the box only (outside, nothing moved)
@@ -208,9 +211,11 @@ class TissueDeformation:
             u, v = kernel.pulsation_map(circles, a, pulsation.TAPER_RADII, src_v, h, w)
             return SamplingMap(u, v, pulsing=True)
         u = np.broadcast_to(np.arange(w, dtype=np.float32)[None, :], (h, w)).copy()
+        at_rest = src_v is None
         if src_v is None:
             src_v = np.broadcast_to(rows[:, None], (h, w))
-        return SamplingMap(u, src_v.copy(), pulsing=bool(arteries))  # the map's own copy
+        # the map's own copy
+        return SamplingMap(u, src_v.copy(), pulsing=bool(arteries), at_rest=at_rest)
 
 
 @dataclass(frozen=True)
