@@ -22,6 +22,8 @@ set_source_files_properties(husp_sampling.c PROPERTIES COMPILE_OPTIONS
 set_source_files_properties(husp_anisotropy.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # the scatterers' normalisation (1 / sqrtf a pixel) likewise: vectorised over a chunk
 set_source_files_properties(husp_synth.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+# the echo sample's amplitudes (sqrtf of a sum) likewise: vectorised over a chunk
+set_source_files_properties(husp_echo_sample.c PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 # the fold's sums are numpy's, operation for operation (identical rows): no fused
 # multiply-add where the target has one (AArch64, armhf with VFPv4)
 set_source_files_properties(husp_fold.c PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

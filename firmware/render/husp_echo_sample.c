@@ -1,27 +1,54 @@
-/* The echo volumes sampled at once: husp_echo_sample.h says what and why. */
+/* The echo volumes sampled at once, in power: husp_echo_sample.h says what and why. */
 #include "render/husp_echo_sample.h"
 
+#include <math.h>
 #include <stddef.h>
 #include <string.h>
 
 /* Pixels are sampled in chunks of this many: each one's index, test, offset and weights
  * first (in double, the weights then as float), then for each volume the 8 corners
- * gathered and weighted over the chunk in one loop the compiler vectorises (4 samples at a
+ * gathered as powers and weighted over the chunk in one loop the compiler vectorises (4 samples at a
  * time with SSE2 or NEON): husp_reslice_u8's interior arithmetic. */
 enum { ECHO_CHUNK = 64 };
 
 int husp_echo_sample_rows_u8(const uint8_t *const *volumes, int32_t n_volumes,
                              const int64_t dims[3], const int64_t strides[3], const double a[12],
                              const float *map_u, const float *map_v, int32_t width, int32_t row0,
-                             int32_t rows, uint8_t fill, uint8_t *const *outs, uint8_t *inside)
+                             int32_t rows, const husp_echo_codes *codes, int32_t n_coded,
+                             uint32_t in_amplitude, uint8_t fill, void *const *outs,
+                             uint8_t *inside)
 {
     if (!volumes || !dims || !strides || !a || !outs || (!map_u) != (!map_v) || width < 0 ||
-        rows < 0 || row0 < 0 || n_volumes < 1 || n_volumes > HUSP_ECHO_SAMPLE_MAX)
+        rows < 0 || row0 < 0 || n_volumes < 1 || n_volumes > HUSP_ECHO_SAMPLE_MAX ||
+        n_coded < 0 || n_coded > n_volumes || !codes || !codes->power || !codes->amplitude ||
+        (in_amplitude & ((1u << n_coded) - 1u)) != 0 || (in_amplitude >> n_volumes) != 0 ||
+        !codes->thresholds || !codes->bins || codes->n_bins < 1 ||
+        codes->first_bin < 0 || codes->bins[0] != 0)
         return HUSP_ECHO_SAMPLE_BAD_ARG;
+    const float *power = codes->power, *amplitude = codes->amplitude, *thr = codes->thresholds;
+    const uint8_t *bins = codes->bins;
+    const int64_t first_bin = codes->first_bin, last = codes->n_bins - 1;
+    if (!(power[0] >= 0.0f) || !(thr[0] > 0.0f) || codes->n_bins > HUSP_ECHO_SAMPLE_MAX_BINS)
+        return HUSP_ECHO_SAMPLE_BAD_ARG;
+    for (int c = 1; c < 256; c++)
+        if (!(power[c] >= power[c - 1]) || !(amplitude[c] >= 0.0f) ||
+            (c < 255 && !(thr[c] > thr[c - 1])))
+            return HUSP_ECHO_SAMPLE_BAD_ARG; /* not ascending (or NaN) */
+    /* each bin's one threshold (none: above every power), so that coding a sum back is a
+     * compare and no loop: a bin that holds two is refused */
+    float bin_thr[HUSP_ECHO_SAMPLE_MAX_BINS];
+    for (int64_t i = 0; i <= last; i++) {
+        if (i < last && bins[i + 1] > bins[i] + 1)
+            return HUSP_ECHO_SAMPLE_BAD_ARG;
+        bin_thr[i] = bins[i] < 255 ? thr[bins[i]] : INFINITY;
+    }
     int64_t span = 0;
     for (int32_t k = 0; k < n_volumes; k++)
         if (!volumes[k] || !outs[k])
             return HUSP_ECHO_SAMPLE_BAD_ARG;
+    if (!(amplitude[0] >= 0.0f))
+        return HUSP_ECHO_SAMPLE_BAD_ARG;
+    const float fill_amplitude = amplitude[fill];
     for (int k = 0; k < 3; k++) {
         if (dims[k] < 1 || strides[k] < 0)
             return HUSP_ECHO_SAMPLE_BAD_ARG;
@@ -74,17 +101,21 @@ int husp_echo_sample_rows_u8(const uint8_t *const *volumes, int32_t n_volumes,
             memcpy(inside + n0, in, (size_t)m);
         for (int32_t k = 0; k < n_volumes; k++) {
             const uint8_t *vol = volumes[k];
+            const int linear = (int)((in_amplitude >> k) & 1u);
+            const float *table = linear ? amplitude : power;
+            /* each corner's power (or amplitude): the 8-bit code indexes the 1 kB table (in
+             * the first level cache) as it is loaded */
             for (int32_t j = 0; j < m; j++) {
                 const uint8_t *p = vol + off[j];
                 const int32_t a0 = e0[j], a1 = e1[j], a2 = e2[j];
-                c[0][j] = p[0];
-                c[1][j] = p[a2];
-                c[2][j] = p[a1];
-                c[3][j] = p[a1 + a2];
-                c[4][j] = p[a0];
-                c[5][j] = p[a0 + a2];
-                c[6][j] = p[a0 + a1];
-                c[7][j] = p[a0 + a1 + a2];
+                c[0][j] = table[p[0]];
+                c[1][j] = table[p[a2]];
+                c[2][j] = table[p[a1]];
+                c[3][j] = table[p[a1 + a2]];
+                c[4][j] = table[p[a0]];
+                c[5][j] = table[p[a0 + a2]];
+                c[6][j] = table[p[a0 + a1]];
+                c[7][j] = table[p[a0 + a1 + a2]];
             }
             for (int32_t j = 0; j < m; j++) {
                 const float t0 = w0[j], t1 = w1[j], t2 = w2[j];
@@ -93,11 +124,31 @@ int husp_echo_sample_rows_u8(const uint8_t *const *volumes, int32_t n_volumes,
                 const float c10 = c[4][j] + (c[5][j] - c[4][j]) * t2;
                 const float c11 = c[6][j] + (c[7][j] - c[6][j]) * t2;
                 const float c0 = c00 + (c01 - c00) * t1, c1 = c10 + (c11 - c10) * t1;
-                r[j] = c0 + (c1 - c0) * t0 + 0.5f;
+                r[j] = c0 + (c1 - c0) * t0;
             }
-            uint8_t *o = outs[k] + n0;
-            for (int32_t j = 0; j < m; j++)
-                o[j] = in[j] ? (uint8_t)r[j] : fill; /* a mean of in-range samples */
+            if (linear) { /* summed in amplitude: that sum */
+                float *o = (float *)outs[k] + n0;
+                for (int32_t j = 0; j < m; j++)
+                    o[j] = in[j] ? r[j] : fill_amplitude;
+                continue;
+            }
+            if (k >= n_coded) { /* the amplitude: no code, no look-up after */
+                float *o = (float *)outs[k] + n0;
+                for (int32_t j = 0; j < m; j++)
+                    o[j] = in[j] ? sqrtf(r[j]) : fill_amplitude;
+                continue;
+            }
+            /* the sum coded back: its bin (a positive float's bits grow with it; a sum of
+             * non-negative powers is >= 0), then the one threshold the bin may hold */
+            uint8_t *o = (uint8_t *)outs[k] + n0;
+            for (int32_t j = 0; j < m; j++) {
+                uint32_t bits;
+                memcpy(&bits, &r[j], sizeof bits);
+                int64_t i = (int64_t)(bits >> HUSP_ECHO_SAMPLE_BIN_SHIFT) - first_bin;
+                i = i < 0 ? 0 : (i > last ? last : i);
+                const int32_t code = bins[i] + (r[j] >= bin_thr[i]);
+                o[j] = in[j] ? (uint8_t)code : fill;
+            }
         }
     }
     return HUSP_ECHO_SAMPLE_OK;

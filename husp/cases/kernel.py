@@ -57,6 +57,15 @@ class CAnisotropy(ctypes.Structure):
     ]
 
 
+class CEchoCodes(ctypes.Structure):
+    """husp_echo_codes (husp_echo_sample.h): the echo codes' scale in power."""
+
+    _fields_ = [("power", ctypes.c_void_p), ("amplitude", ctypes.c_void_p),
+                ("thresholds", ctypes.c_void_p),
+                ("bins", ctypes.c_void_p), ("first_bin", ctypes.c_int32),
+                ("n_bins", ctypes.c_int32)]  # fmt: skip
+
+
 class CCompression(ctypes.Structure):
     """Mirror of HuspCompression (firmware/render/husp_sampling.h)."""
 
@@ -218,7 +227,9 @@ def load_library() -> ctypes.CDLL:
             lib.husp_fold_rows.argtypes = [_f64x12, _i64x3, vp, vp, i64, f64, vp]
             lib.husp_fold_rows.restype = ctypes.c_int
             lib.husp_echo_sample_rows_u8.argtypes = [vp, i32, _i64x3, _i64x3, _f64x12, vp, vp,
-                                                     i32, i32, i32, ctypes.c_uint8, vp,
+                                                     i32, i32, i32,
+                                                     ctypes.POINTER(CEchoCodes), i32,
+                                                     ctypes.c_uint32, ctypes.c_uint8, vp,
                                                      vp]  # fmt: skip
             lib.husp_echo_sample_rows_u8.restype = ctypes.c_int
             _lib = lib
@@ -403,56 +414,117 @@ def echo_sample_supports(volumes) -> bool:
 
 
 def echo_sample(
-    volumes, a: np.ndarray, map_u: np.ndarray, map_v: np.ndarray, inside: np.ndarray | None = None
+    volumes,
+    a: np.ndarray,
+    map_u: np.ndarray,
+    map_v: np.ndarray,
+    inside: np.ndarray | None = None,
+    coded: int | None = None,
+    in_amplitude: tuple[int, ...] = (),
 ) -> list:
-    """[the warped reslice (trilinear, fill 0) of each volume] at a·(map_u, map_v, 0, 1), in
-    one pass (firmware/render/husp_echo_sample.c; `echo_sample_supports`), bands of rows
-    over the pool: husp.tissue.warp.warped_reslice's image of each, within one code where a
-    sample lies within ~1e-4 of a half code (float weights). `inside` ((H, W) bool,
-    C-contiguous; None: not wanted) is set where the point lies in the grid (the kernel's own
-    test: husp.scanner.beyond.inside_data's, margin 0)."""
+    """[each volume of echo codes sampled trilinearly in power (fill 0), coded back] at
+    a·(map_u, map_v, 0, 1), in one pass (firmware/render/husp_echo_sample.c;
+    `echo_sample_supports`), bands of rows over the pool: husp.scanner.echo_sample's
+    reference (scipy's map_coordinates of the power volume, husp.cases.format.echo's
+    power_to_code), within one code where a sum lies within float rounding of a threshold.
+    `inside` ((H, W) bool, C-contiguous; None: not wanted) is set where the point lies in
+    the grid (the kernel's own test: husp.scanner.beyond.inside_data's, margin 0). `coded`:
+    the first that many volumes come back as codes (uint8), the others as the amplitude,
+    the sum's square root (float32: no code, no look-up after); None: all coded. The
+    volumes numbered in `in_amplitude` (none of the coded) are summed in amplitude instead
+    (a coherent echo) and come as that sum."""
     mu = np.ascontiguousarray(map_u, dtype=np.float32)
     mv = np.ascontiguousarray(map_v, dtype=np.float32)
     if mu.ndim != 2 or mu.shape != mv.shape:
         raise ValueError(f"map_u and map_v must be one (H, W) shape, not {mu.shape}, {mv.shape}")
-    return _echo_sample(volumes, a, mu.shape, (mu, mv), inside)
+    return _echo_sample(volumes, a, mu.shape, (mu, mv), inside, coded, in_amplitude)
 
 
 def echo_sample_plane(
-    volumes, a: np.ndarray, width: int, height: int, inside: np.ndarray | None = None
+    volumes,
+    a: np.ndarray,
+    width: int,
+    height: int,
+    inside: np.ndarray | None = None,
+    coded: int | None = None,
+    in_amplitude: tuple[int, ...] = (),
 ) -> list:
-    """`echo_sample` on the plain plane (each pixel at its own place): husp.cases.reslice's
-    trilinear image (fill 0) of each volume, within one code where a sample lies within
-    ~1e-4 of a half code, in one pass for all of them."""
-    return _echo_sample(volumes, a, (int(height), int(width)), None, inside)
+    """`echo_sample` on the plain plane (each pixel at its own place): the reference's
+    husp.cases.reslice of each power volume (trilinear, fill 0), coded back, within one code
+    where a sum lies within float rounding of a threshold, in one pass for all of them."""
+    return _echo_sample(volumes, a, (int(height), int(width)), None, inside, coded, in_amplitude)
 
 
-def _echo_sample(volumes, a, shape, maps, inside) -> list:
+def _echo_sample(volumes, a, shape, maps, inside, coded, in_amplitude) -> list:
     if not echo_sample_supports(volumes):
         raise ValueError("echo_sample: 1 to 4 uint8 volumes of one shape and layout")
+    n_coded = len(volumes) if coded is None else int(coded)
+    if not 0 <= n_coded <= len(volumes):
+        raise ValueError(f"echo_sample: coded {coded} is not 0 .. {len(volumes)}")
+    if any(not n_coded <= k < len(volumes) for k in in_amplitude):
+        raise ValueError(f"echo_sample: in_amplitude {in_amplitude}: volumes not coded only")
+    bits = sum(1 << k for k in set(in_amplitude))
     h, w = shape
     if inside is not None and (
         inside.shape != (h, w) or inside.dtype != np.bool_ or not inside.flags.c_contiguous
     ):
         raise ValueError(f"echo_sample: inside must be a C-contiguous ({h}, {w}) bool image")
     v0 = volumes[0]
-    outs = [np.empty((h, w), np.uint8) for _ in volumes]
+    outs = [np.empty((h, w), np.uint8 if k < n_coded else np.float32)
+            for k in range(len(volumes))]  # fmt: skip
     n = len(volumes)
     ins = (ctypes.c_void_p * n)(*[v.ctypes.data for v in volumes])
     dims, strides = _i64x3(*v0.shape), _i64x3(*v0.strides)  # uint8: strides in elements
     coeffs = _f64x12(*np.asarray(a, dtype=np.float64).reshape(12))
     fn = load_library().husp_echo_sample_rows_u8
+    codes = _echo_codes()
 
     def band(r0: int, r1: int) -> int:
         ptrs = (ctypes.c_void_p * n)(*[o[r0:r1].ctypes.data for o in outs])
         mask = None if inside is None else inside[r0:r1].ctypes.data
         mu = None if maps is None else maps[0][r0:r1].ctypes.data
         mv = None if maps is None else maps[1][r0:r1].ctypes.data
-        return fn(ins, n, dims, strides, coeffs, mu, mv, int(w), int(r0), int(r1 - r0), 0, ptrs,
-                  mask)  # fmt: skip
+        return fn(ins, n, dims, strides, coeffs, mu, mv, int(w), int(r0), int(r1 - r0),
+                  ctypes.byref(codes.struct), n_coded, bits, 0, ptrs, mask)  # fmt: skip
 
     _run_bands(band, h, w * h, "echo sample kernel refused its arguments")
     return outs
+
+
+ECHO_BIN_SHIFT = 19  # HUSP_ECHO_SAMPLE_BIN_SHIFT (husp_echo_sample.h)
+
+
+class _EchoCodes:
+    """The echo codes' scale for husp_echo_sample_rows_u8 (husp.cases.format.echo's, the
+    build's encoding): the struct and the arrays it points into, kept alive with it."""
+
+    def __init__(self):
+        from husp.cases.format.echo import (
+            code_power_thresholds,
+            code_to_amplitude_lut,
+            code_to_power_lut,
+        )
+
+        self.power = np.ascontiguousarray(code_to_power_lut(), dtype=np.float32)
+        self.amplitude = np.ascontiguousarray(code_to_amplitude_lut(), dtype=np.float32)
+        self.thresholds = np.ascontiguousarray(code_power_thresholds(), dtype=np.float32)
+        self.bins, first = compress_bins(self.thresholds, ECHO_BIN_SHIFT)
+        if np.diff(np.append(self.bins, 255).astype(int)).max() > 1:
+            raise ValueError("echo codes: a bin holds two thresholds (the codes' step is "
+                             "finer than the bins')")  # fmt: skip
+        self.struct = CEchoCodes(self.power.ctypes.data, self.amplitude.ctypes.data,
+                                 self.thresholds.ctypes.data,
+                                 self.bins.ctypes.data, first, int(self.bins.size))  # fmt: skip
+
+
+_echo_codes_made: _EchoCodes | None = None
+
+
+def _echo_codes() -> _EchoCodes:
+    global _echo_codes_made
+    if _echo_codes_made is None:
+        _echo_codes_made = _EchoCodes()
+    return _echo_codes_made
 
 
 def bone_echo(
@@ -643,15 +715,15 @@ def muscle_speckle(
 COMPRESS_BIN_SHIFT = 15
 
 
-def compress_bins(thresholds: np.ndarray) -> tuple[np.ndarray, int]:
-    """husp_compress_u8's table for these 255 ascending power thresholds: (the number of
-    thresholds at or under each bin's lowest power, uint8; the first bin's index), over
-    half the lowest threshold to twice the highest."""
+def compress_bins(
+    thresholds: np.ndarray, shift: int = COMPRESS_BIN_SHIFT
+) -> tuple[np.ndarray, int]:
+    """husp_compress_u8's table for these 255 ascending power thresholds (husp_echo_sample's
+    too, at its `shift`): (the number of thresholds at or under each bin's lowest power,
+    uint8; the first bin's index), over half the lowest threshold to twice the highest."""
     t = np.ascontiguousarray(thresholds, dtype=np.float32)
-    lo, hi = np.array([t[0] * 0.5, t[-1] * 2.0], np.float32).view(np.uint32) >> COMPRESS_BIN_SHIFT
-    starts = (np.arange(int(lo), int(hi) + 1, dtype=np.uint32) << COMPRESS_BIN_SHIFT).view(
-        np.float32
-    )
+    lo, hi = np.array([t[0] * 0.5, t[-1] * 2.0], np.float32).view(np.uint32) >> shift
+    starts = (np.arange(int(lo), int(hi) + 1, dtype=np.uint32) << shift).view(np.float32)
     return np.searchsorted(t, starts, side="right").astype(np.uint8), int(lo)
 
 

@@ -57,6 +57,7 @@ from husp.cases.volume import Volume
 from husp.phantom.bmode import BModeParams, facets_in_elevation
 from husp.scanner import banded, psf, scatterers, speckle
 from husp.scanner.beyond import extend_below, inside_data
+from husp.scanner.echo_sample import EchoSampler
 from husp.scanner.field_cache import FieldCache
 from husp.scanner.receiver_noise import ReceiverNoise
 from husp.scanner.state import TGC_BANDS, ConsoleSettings, ScanState
@@ -458,6 +459,8 @@ class Scanner:
         self.diffuse = Volume(echo.diffuse, *geo)
         self.specular = Volume(echo.specular, *geo)
         self.haze = None if echo.haze is None else Volume(echo.haze, *geo)
+        vols = [self.diffuse, self.specular] + ([] if self.haze is None else [self.haze])
+        self.echo = EchoSampler(vols, kernels)  # stage 1's echo, sampled in power
         self.labels = lab
         self.lut = code_to_amplitude_lut()
         self.alpha = np.asarray(echo.attenuation_db_cm_mhz, dtype=np.float32)
@@ -504,24 +507,15 @@ class Scanner:
         clock = self.clock
         inside = None  # where the pixels lie in the data: the one-pass sampling says it
         with timed(clock, "sample: echo reslices"):
-            vols = [self.diffuse, self.specular] + ([] if self.haze is None else [self.haze])
-            data = [x.data for x in vols]
-            if kernel.check_engine(k) == "fast" and kernel.echo_sample_supports(data):
-                # one grid: each pixel's index and weights once for the three volumes; the
-                # labels' grid is theirs (the echo model lies on it)
-                if self.labels.shape == self.diffuse.shape:
-                    inside = np.empty((h, w), bool)
-                a = plane_to_index(self.diffuse, plane)
-                if at is None:
-                    codes = kernel.echo_sample_plane(data, a, w, h, inside=inside)
-                else:
-                    codes = kernel.echo_sample(data, a, *at, inside=inside)
-            elif at is None:
-                codes = [reslice(x, plane, w, h, order=1, engine=k) for x in vols]
-            else:
-                codes = [warped_reslice(x, plane, at[0], at[1], order=1, engine=k) for x in vols]
-            dcode, scode = codes[0], codes[1]
-            hcode = codes[2] if self.haze is not None else None
+            # in power (husp.scanner.echo_sample): the diffuse echo as codes (the anisotropy
+            # acts on them), the haze as its amplitude; the specular echo, coherent, summed
+            # in amplitude; the compiled pass's test of the grid is the labels' where they
+            # share it (the echo model lies on it)
+            if self.echo.fast() and self.labels.shape == self.diffuse.shape:
+                inside = np.empty((h, w), bool)
+            got = self.echo.sample(plane, w, h, at, inside, coded=1, in_amplitude=(1,))
+            dcode, specular = got[0], got[1]
+            haze = got[2] if self.haze is not None else None
             if at is None:
                 u = np.arange(w, dtype=np.float64)[None, :]
                 v = np.arange(h, dtype=np.float64)[:, None]
@@ -537,7 +531,7 @@ class Scanner:
         if not inside.all():
             dcode = np.array(dcode)
             lab = np.array(lab)
-            more = () if hcode is None else (hcode := np.array(hcode),)
+            more = () if haze is None else (haze := np.array(haze),)
             extend_below(inside, dcode, lab, *more)
         path = None
         if view.top_mm > 0:
@@ -559,13 +553,10 @@ class Scanner:
         with timed(clock, "sample: look-ups"):
             # np.take: the same values as indexing, at half its cost; all in bands of rows
             k = self.kinds
-            pairs = [(self.lut, dcode), (self.lut, scode), (self.alpha, lab), (k.bone, lab),
+            pairs = [(self.lut, dcode), (self.alpha, lab), (k.bone, lab),
                      (k.lateral_corr_mm, lab), (k.backscatter, lab)]  # fmt: skip
-            if hcode is not None:
-                pairs.append((self.lut, hcode))
             got = banded.take(pairs)
-            haze = got[6] if hcode is not None else None
-            return (got[0], got[1], got[2], path, scatterers.PixelTissue(*got[3:6]), haze)
+            return (got[0], specular, got[1], path, scatterers.PixelTissue(*got[2:5]), haze)
 
     def form(
         self,

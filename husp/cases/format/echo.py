@@ -38,11 +38,34 @@ def amplitude_to_code(a: np.ndarray) -> np.ndarray:
 
 
 def code_to_amplitude_lut() -> np.ndarray:
-    """256 amplitudes, one a code (code 0 -> 0). Fractional codes (a trilinear reslice of
-    the codes) interpolate in dB: index the LUT after rounding."""
+    """256 amplitudes, one a code (code 0 -> 0)."""
     lut = 10.0 ** ((ECHO_DB_ZERO + ECHO_DB_STEP * np.arange(256)) / 20.0)
     lut[0] = 0.0
     return lut.astype(np.float32)
+
+
+def code_to_power_lut() -> np.ndarray:
+    """256 linear powers, one a code (code 0 -> 0): what the render time interpolates
+    between voxel centres (husp.scanner.echo_sample). Not the codes themselves: their mean
+    is the logarithmic mean of two powers, and a sheet thinner than a voxel would keep a
+    fraction of its power between the centres."""
+    lut = 10.0 ** ((ECHO_DB_ZERO + ECHO_DB_STEP * np.arange(256)) / 10.0)
+    lut[0] = 0.0
+    return lut.astype(np.float32)
+
+
+def code_power_thresholds() -> np.ndarray:
+    """255 ascending powers: from thresholds[c] up, a power is coded c + 1 (the midpoint of
+    codes c and c + 1 in dB, as amplitude_to_code rounds)."""
+    db = ECHO_DB_ZERO + ECHO_DB_STEP * (np.arange(255) + 0.5)
+    return (10.0 ** (db / 10.0)).astype(np.float32)
+
+
+def power_to_code(p: np.ndarray) -> np.ndarray:
+    """Linear echo powers (a sum of code_to_power_lut's) as uint8 dB codes: the number of
+    code_power_thresholds at or under each (0 and below: code 0)."""
+    t = code_power_thresholds()
+    return np.searchsorted(t, np.asarray(p, dtype=np.float32), side="right").astype(np.uint8)
 
 
 @dataclass
