@@ -10,10 +10,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from husp.cases.format.echo import amplitude_to_code, code_to_amplitude_lut
+from husp.cases import kernel
+from husp.cases.format.echo import amplitude_to_code, code_to_power_lut
+from husp.cases.reslice import reslice
+from husp.cases.volume import Volume
 from husp.phantom import bmode
 from husp.phantom.anatomy import Phantom, StructureDef, rasterise
 from husp.phantom.shapes import Grid, Layer
+from husp.scanner.echo_sample import EchoSampler
 
 PARAMS = bmode.BModeParams(seed=7)
 
@@ -64,21 +68,35 @@ def test_the_diffuse_part_holds_no_texture(layers):
 
 
 def test_the_stored_textures_keep_their_power_between_voxel_centres(layers):
-    """The render time interpolates the stored echo's dB codes between voxel centres (a
-    trilinear reslice of the codes, then the code's amplitude): in the muscle, whose septa
-    and sheath are sheets thinner than a voxel, that keeps most of the power that
-    interpolating the power itself keeps, half a voxel off the centres along the beam
-    (the textures spread down the beam, bmode.textures_along_the_beam: 0.63; stored voxel
-    for voxel they kept 0.06, and the formed forearm's fascia read 106 grey against the
-    build's 128)."""
+    """The render time samples the stored echo's codes in power (husp.scanner.echo_sample):
+    in the muscle, whose septa and sheath are sheets thinner than a voxel, a plane half a
+    voxel off the centres along the beam keeps the power the stored voxels hold about it
+    (within the codes' rounding). The codes' own trilinear mean kept 0.06 of it with the
+    textures stored voxel for voxel (the formed forearm's fascia read 106 grey against the
+    build's 128), which is why they were spread down the beam until the sample was in
+    power (bmode.textures_along_the_beam: 0.63)."""
     e = bmode.echo_amplitude(layers, PARAMS)
-    lut = code_to_amplitude_lut().astype(np.float64)
-    codes = amplitude_to_code(e.diffuse).astype(np.float64)
-    midway = np.clip(np.rint(0.5 * (codes[:, :, :-1] + codes[:, :, 1:])), 0, 255).astype(int)
-    in_db = lut[midway] ** 2
-    power = lut[codes.astype(int)] ** 2
-    in_power = 0.5 * (power[:, :, :-1] + power[:, :, 1:])
-    muscle = (layers.labels == 2)[:, :, :-1] & (layers.labels == 2)[:, :, 1:]
-    kept = in_db[muscle].mean() / in_power[muscle].mean()
-    print(kept)
-    assert kept > 0.5, kept
+    codes = amplitude_to_code(e.diffuse)
+    vol = Volume(codes, np.zeros(3), [1.0, 1.0, 1.0], np.eye(3))  # index units
+    power = code_to_power_lut().astype(np.float64)
+    nx, ny, nz = codes.shape
+    kept, kept_in_db = [], []
+    for y in (ny // 4, ny // 2, 3 * ny // 4):
+        plane = np.eye(4)
+        plane[:3, 0] = [1.0, 0.0, 0.0]  # across: x
+        plane[:3, 1] = [0.0, 0.0, 1.0]  # down the beam: z, half a voxel off the centres
+        plane[:3, 3] = [0.0, float(y), 0.5]
+        got = EchoSampler([vol], "fast" if kernel.available() else "reference").sample(
+            plane, nx, nz - 1
+        )[0]
+        as_float = Volume(codes.astype(np.float32), vol.origin, vol.spacing, vol.directions)
+        in_db = np.rint(reslice(as_float, plane, nx, nz - 1, order=1, engine="reference"))
+        in_db = in_db.astype(int)
+        stored = 0.5 * (power[codes[:, y, :-1]] + power[codes[:, y, 1:]]).T
+        lab = layers.labels[:, y, :]
+        muscle = ((lab[:, :-1] == 2) & (lab[:, 1:] == 2)).T
+        kept.append(power[got][muscle].sum() / stored[muscle].sum())
+        kept_in_db.append(power[in_db][muscle].sum() / stored[muscle].sum())
+    print(f"kept in power {np.round(kept, 3)}, the codes' mean {np.round(kept_in_db, 3)}")
+    assert all(abs(k - 1.0) < 0.03 for k in kept), kept
+    assert all(k < 0.5 for k in kept_in_db), kept_in_db  # what the test tells apart

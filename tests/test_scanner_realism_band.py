@@ -11,7 +11,12 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from husp.cases.format.echo import amplitude_to_code, code_to_amplitude_lut
+from husp.cases.format.echo import (
+    amplitude_to_code,
+    code_to_amplitude_lut,
+    code_to_power_lut,
+    power_to_code,
+)
 from husp.cases.importers.sequence_file import read_sequence_file
 from husp.phantom import bmode, library, realism
 from husp.phantom.textures import coherent_phase_field
@@ -85,28 +90,22 @@ def formed_slab_image(slab, params, console=None, x_mm=X_MM, depth_mm=DEPTH_MM,
     coords = np.meshgrid(zs / g.spacing_mm, (xs - g.origin_mm[across]) / g.spacing_mm,
                          indexing="ij")  # fmt: skip
     lut = code_to_amplitude_lut()
+    power = code_to_power_lut()
 
     def plane_of(vol, order):
         cut = vol[mid, :, :] if long_axis else vol[:, mid, :]
         return ndimage.map_coordinates(cut.T, coords, order=order)
 
-    diffuse = lut[
-        np.clip(
-            np.rint(plane_of(amplitude_to_code(e.diffuse).astype(np.float32), 1)), 0, 255
-        ).astype(np.uint8)
-    ]
-    specular = lut[
-        np.clip(
-            np.rint(plane_of(amplitude_to_code(e.specular).astype(np.float32), 1)), 0, 255
-        ).astype(np.uint8)
-    ]
-    haze = None
-    if e.haze is not None:  # the shadow's haze, stored in its own array as the case does
-        haze = lut[
-            np.clip(
-                np.rint(plane_of(amplitude_to_code(e.haze).astype(np.float32), 1)), 0, 255
-            ).astype(np.uint8)
-        ]
+    def sampled(amplitude):
+        """Stage 1's echo sample (husp.scanner.echo_sample): the codes' power
+        interpolated, coded back, as amplitude."""
+        return lut[power_to_code(plane_of(power[amplitude_to_code(amplitude)], 1))]
+
+    diffuse = sampled(e.diffuse)
+    # the interfaces' coherent echo: its codes' amplitude interpolated
+    specular = plane_of(lut[amplitude_to_code(e.specular)], 1).astype(np.float32)
+    # the shadow's haze, stored in its own array as the case does
+    haze = None if e.haze is None else np.sqrt(plane_of(power[amplitude_to_code(e.haze)], 1))
     lab = plane_of(slab.labels, 0)
     # the plane's pixels as fractional voxel indices: the scatterers' lattice
     index = np.zeros((3, 4))
@@ -201,9 +200,11 @@ def test_formed_fascia_and_muscle_are_as_bright_as_the_built_ones(formed_wrist_s
     went out of the band (4.61 against the real 3.68); with it 124.5, 32.1 and 4.20 -- but
     carried by a second draw of the textures that the echo model's diffuse part held
     (bmode.speckle_and_textures). With the build's own draw alone the formed fascia read
-    105.8, the muscle 27.3: the render time interpolates the stored codes in dB, which
+    105.8, the muscle 27.3: the render time interpolated the stored codes in dB, which
     keeps little of a sheet thinner than a voxel; with the textures' power spread down the
-    beam (bmode.textures_along_the_beam) 127.5 and 31.6 (mean/SD 4.07)."""
+    beam (bmode.textures_along_the_beam, since removed) 127.5 and 31.6 (mean/SD 4.07); with
+    the echo sampled in power (husp.scanner.echo_sample) and the textures stored voxel for
+    voxel 133.0 and 33.1 (built 128.3, 32.3; mean/SD 4.06), the spread kept 138.4 (+8 %)."""
     formed = formed_wrist_stats
     built = _slab_stats("wrist forearm SAX")
     for tissue in ("fascia", "muscle"):

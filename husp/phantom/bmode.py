@@ -836,7 +836,11 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     ta *= _lateral_coherence(t, phantom.grid, params)
     del t
     ta *= ta
-    ma += textures_along_the_beam(ta)
+    # stored voxel for voxel: the render time samples the echo in power
+    # (husp.scanner.echo_sample), which keeps a sheet thinner than a voxel between the voxel
+    # centres (its codes' own mean kept 0.06 of it, so the textures were spread down the
+    # beam before: docs/phantom.md §8)
+    ma += ta
     del ta
     diffuse = np.sqrt(ma, out=ma)
     zmap, alpha = impedance_and_attenuation(phantom, tissues)
@@ -855,29 +859,6 @@ def echo_amplitude(phantom, params: BModeParams = BModeParams(), tissues=TISSUES
     spec *= trans
     amp = np.abs(spec).astype(np.float32)
     return EchoAmplitude(diffuse, amp, label_attenuation(phantom, tissues), haze)
-
-
-#: the textures' power is spread down the beam over these voxels (unit sum) before it is
-#: stored. The render time interpolates the stored echo between voxel centres in dB (the
-#: codes' trilinear reslice), which takes the logarithmic mean of two powers p and q,
-#: (q - p) / ln(q / p), not their mean: a sheet thinner than a voxel (the septa, the 0.2 mm
-#: sheath) 20 dB over its neighbours kept 41 % of its power through it, spread so 78 %
-#: (10 dB: 65 and 85 %), and the formed muscle and fascia came out 4-5 dB under the
-#: build's. The least spread that gives the build's brightness: 1/4, 1/2, 1/4 kept 86 % but
-#: thickened the formed images' skin entry echo more (docs/phantom.md §3a, §8)
-TEXTURE_DEPTH_KERNEL = (0.125, 0.75, 0.125)
-
-
-def textures_along_the_beam(power: np.ndarray) -> np.ndarray:
-    """The textures' power (x, y, z) spread down the beam (z) over TEXTURE_DEPTH_KERNEL:
-    the same power down each column, with smaller steps between voxels, so that the render
-    time's interpolation in dB keeps most of it. Along the beam only: the sheets that echo
-    lie across it, and along y the elevational beam has smoothed the textures already;
-    spread along x as well, the forearm's formed muscle read 34.5 grey against the build's
-    32.2 (the textures' faint tails fall under husp.scanner.scatterers' split and take the
-    correlated speckle's gain)."""
-    k = np.asarray(TEXTURE_DEPTH_KERNEL, dtype=np.float32)
-    return ndimage.correlate1d(power, k, axis=2, mode="nearest")
 
 
 def _lateral_coherence(t: np.ndarray, grid, params: BModeParams) -> np.ndarray:
