@@ -31,6 +31,8 @@ static int32_t mirror(int64_t i, int32_t n)
 /* Floats summed at a time: the chunk's sums stay in registers over all the taps, so a
  * tap costs two loads a float, not the sum's load and store as well. */
 #define CHUNK 32
+/* The axial pass's kernel radius up to which its rows' places are kept a row (on the stack) */
+#define AXIAL_HOISTED 256
 
 int husp_psf_axial(const float *in, int32_t width, int32_t height, const float *taps,
                    int32_t radius, int32_t row0, int32_t rows, float *out)
@@ -39,10 +41,19 @@ int husp_psf_axial(const float *in, int32_t width, int32_t height, const float *
         (int64_t)row0 + rows > height)
         return HUSP_PSF_BAD_ARG;
     const size_t n = 2 * (size_t)width; /* floats a row */
+    /* the rows k above and below an output row, found once a row, not once a chunk (the
+     * reflection's division, 2 radius a chunk, was a fifth of the pass) */
+    const float *above[AXIAL_HOISTED + 1], *below[AXIAL_HOISTED + 1];
+    const int hoisted = radius <= AXIAL_HOISTED;
     for (int32_t r = 0; r < rows; r++) {
         const int64_t y = (int64_t)row0 + r;
         float *o = out + (size_t)r * n;
         const float *c = in + (size_t)y * n;
+        if (hoisted)
+            for (int32_t k = 1; k <= radius; k++) {
+                above[k] = in + (size_t)reflect_edge(y - k, height) * n;
+                below[k] = in + (size_t)reflect_edge(y + k, height) * n;
+            }
         for (size_t j0 = 0; j0 < n; j0 += CHUNK) {
             const size_t m = n - j0 < CHUNK ? n - j0 : CHUNK;
             float acc[CHUNK];
@@ -50,8 +61,10 @@ int husp_psf_axial(const float *in, int32_t width, int32_t height, const float *
                 acc[j] = taps[0] * c[j0 + j];
             /* a symmetric kernel: the two rows k above and below share a tap */
             for (int32_t k = 1; k <= radius; k++) {
-                const float *a = in + (size_t)reflect_edge(y - k, height) * n + j0;
-                const float *b = in + (size_t)reflect_edge(y + k, height) * n + j0;
+                const float *a =
+                    (hoisted ? above[k] : in + (size_t)reflect_edge(y - k, height) * n) + j0;
+                const float *b =
+                    (hoisted ? below[k] : in + (size_t)reflect_edge(y + k, height) * n) + j0;
                 const float t = taps[k];
                 for (size_t j = 0; j < m; j++)
                     acc[j] += t * (a[j] + b[j]);
@@ -69,11 +82,18 @@ static void padded(const float *row, int32_t width, int32_t pad, int32_t period,
                    float *buf)
 {
     const int64_t len = (int64_t)period + 2 * (int64_t)radius;
-    for (int64_t q = 0; q < len; q++) {
-        int64_t p = (q - radius) % period;
-        if (p < 0)
-            p += period;
-        const int32_t c = mirror(p - pad, width);
+    /* the place in the period followed along, and the mirror's common cases inline: no
+     * division a sample (two of them were most of the padding's time) */
+    int64_t p = (-(int64_t)radius) % period;
+    if (p < 0)
+        p += period;
+    const int64_t last = (int64_t)width - 1;
+    for (int64_t q = 0; q < len; q++, p = p + 1 == period ? 0 : p + 1) {
+        const int64_t i = p - pad;
+        const int32_t c = i >= 0 && i <= last     ? (int32_t)i
+                          : i < 0 && -i <= last   ? (int32_t)-i
+                          : i > last && i <= 2 * last ? (int32_t)(2 * last - i)
+                                                      : mirror(i, width);
         buf[2 * q] = row[2 * c];
         buf[2 * q + 1] = row[2 * c + 1];
     }
