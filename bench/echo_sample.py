@@ -79,13 +79,13 @@ def baseline_lines(checkout: Path, cases_dir: Path, repeat: int) -> list[str]:
     return lines_in_checkout(checkout, Path(__file__), call, timeout_s=1200)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=Path, default=REPO / "cache" / "cases")
     ap.add_argument("--repeat", type=int, default=30)
     ap.add_argument("--baseline", type=Path, default=None, metavar="CHECKOUT",
                     help="run the bench with that checkout's code and kernels too")  # fmt: skip
-    a = ap.parse_args()
+    a = ap.parse_args(argv)
     if a.repeat < 1:
         ap.error(f"--repeat {a.repeat}: must be at least 1")
     if a.baseline is not None and not (a.baseline / "husp" / "cases").is_dir():
@@ -101,7 +101,8 @@ def main() -> None:
         else:
             print("\n".join(baseline_lines(checkout.resolve(), cases_dir, a.repeat)))
     print(f"(load average {os.getloadavg()[0]:.1f} at the end)")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
