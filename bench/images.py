@@ -333,11 +333,14 @@ def bench_synthesis(case: Case, kernels: str, repeats: int = 7):
                                      float(np.min(case.labels.spacing)))  # fmt: skip
             z = view.row_depths_mm()
             index = synthesis.plane_to_index(case.labels, plane)
+            coherent: list = []  # the interfaces' echo, through its own axial width
             field = synthesis.scatter(diffuse, specular, alpha, z, beam, index,
-                                      scanner.params.seed, path, kernels, None, tissue)  # fmt: skip
+                                      scanner.params.seed, path, kernels, None, tissue, None,
+                                      coherent)  # fmt: skip
             t2 = time.perf_counter()
             noise = speckle.screen_noise(view.width_px, view.height_px, 1, kernels)
-            field = synthesis.point_spread(field, z, beam, noise * np.float32(beam.noise))
+            field = synthesis.point_spread(field, z, beam, noise * np.float32(beam.noise), None,
+                                           coherent[0])  # fmt: skip
             t3 = time.perf_counter()
             synthesis.compress(field, z, beam, haze)
             t4 = time.perf_counter()

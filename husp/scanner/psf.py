@@ -62,6 +62,13 @@ def axial_taps(sigma: float) -> np.ndarray:
     return (phi / (2.0 * phi.sum() - phi[0])).astype(np.float32)
 
 
+def coherent_axial_taps(sigma: float, sig_ax: float) -> np.ndarray:
+    """axial_taps(sigma) scaled so that, through the lateral pass (whose scale holds the
+    echoes' axial normalisation at `sig_ax`), a field keeps unit energy at its own sigma."""
+    ratio = math.sqrt(float(sigma) / float(sig_ax))  # sqrt(2 sqrt(pi) sigma), over sig_ax's
+    return (axial_taps(sigma) * ratio).astype(np.float32)
+
+
 def spectrum_taps(sigma: np.ndarray, scale: np.ndarray, pad: int) -> tuple[np.ndarray, np.ndarray]:
     """((H, K) float32 taps, (H,) int32 radii): in space, the kernels whose spectra are
     scale exp(-2 (pi sigma k)^2) on k in [-1/2, 1/2] (one a row); a narrow row's kept to
@@ -142,10 +149,13 @@ def point_spread(
     sig_noise: float,
     pad: int,
     noise: np.ndarray | None = None,
+    coherent: tuple[np.ndarray, float] | None = None,
 ) -> np.ndarray:
     """synthesis.point_spread's image on the compiled passes: axial (echo and noise), then
     lateral a row, the noise's kernel added (`pad` the reference's padding, which bounds
-    the kernels; `supports`): by the sums, or by FFT where that costs less."""
+    the kernels; `supports`): by the sums, or by FFT where that costs less. `coherent`:
+    (a field, its axial sigma): through an axial pass of its own (energy-normalised at its
+    sigma), added before the lateral pass, which it shares."""
     h, w = field.shape
     n = sfft.next_fast_len(w + 2 * pad)
     kern = _taps_for(sig_ax, sig, sig_noise, pad, n)
@@ -153,6 +163,17 @@ def point_spread(
     if noise is not None:
         images.append(np.ascontiguousarray(noise, dtype=np.complex64))
     ax = kernel.psf_axial(images, kern["axial"])
+    if coherent is not None:
+        taps_c = coherent_axial_taps(coherent[1], sig_ax)
+        c = coherent[0]
+        if not np.iscomplexobj(c) and w % 2 == 0:
+            # a real field (the interfaces' echo has no phase): the axial pass is one column
+            # at a time, so its floats go as pairs of a complex image half as wide, half
+            # the pass
+            c = np.ascontiguousarray(c, dtype=np.float32).view(np.complex64)
+            ax[0].real += kernel.psf_axial([c], taps_c)[0].view(np.float32)
+        else:
+            ax[0] += kernel.psf_axial([np.ascontiguousarray(c, dtype=np.complex64)], taps_c)[0]
     taps = float(np.mean(kern["radius"])) + 1.0 + (kern["noise"].size if noise is not None else 0)
     if taps <= LATERAL_FFT_TAPS:
         return kernel.psf_lateral(ax[0], kern["lateral"], kern["radius"], pad, n,

@@ -100,6 +100,10 @@ class Beam:
     build_focus_mm: float = 0.0
     build_depth_of_field_mm: float = 1.0
     voxel_mm: float = 0.0
+    # the beam's own axial width (without the grid's term): the interfaces' coherent echo,
+    # which the echo sample has interpolated between the voxels itself, takes this one
+    # (0: the same as axial_fwhm_mm)
+    coherent_axial_fwhm_mm: float = 0.0
 
     def build_lateral_fwhm_mm(self, z_mm: np.ndarray) -> np.ndarray:
         d = (np.asarray(z_mm) - self.build_focus_mm) / self.build_depth_of_field_mm
@@ -151,6 +155,7 @@ def beam_of(
         build_focus_mm=params.focus_mm,
         build_depth_of_field_mm=params.depth_of_field_mm,
         voxel_mm=voxel_mm,
+        coherent_axial_fwhm_mm=params.axial_fwhm_mm() * r,
     )
 
 
@@ -176,6 +181,16 @@ def sigmas_px(beam: Beam, depths_mm: np.ndarray, mm_per_px: float):
     sig_lat = np.maximum(beam.lateral_fwhm_mm(depths_mm) / FWHM_PER_SIGMA / mm_per_px,
                          MIN_SIGMA_PX)  # fmt: skip
     return sig_ax, sig_lat
+
+
+def coherent_sigma_px(beam: Beam, mm_per_px: float) -> float:
+    """The axial sigma in pixels of the interfaces' coherent echo: the beam's own width.
+    The echoes' (sigmas_px) adds GRID_FWHM_VOXELS for the build's envelope interpolated
+    between voxels; the coherent echo is interpolated between the voxels by the echo
+    sample itself (in amplitude), and took that width twice: the skin's entry echo read
+    0.89 mm thick in the forearm slab against the built 0.82 (0.82 with its own width)."""
+    fwhm = beam.coherent_axial_fwhm_mm or beam.axial_fwhm_mm
+    return max(fwhm / FWHM_PER_SIGMA / mm_per_px, MIN_SIGMA_PX)
 
 
 def attenuate(
@@ -222,10 +237,14 @@ def scatter(
     at: tuple[np.ndarray, np.ndarray] | None = None,
     tissue: scatterers.PixelTissue | None = None,
     clock: dict | None = None,
+    coherent: list | None = None,
 ) -> np.ndarray:
     """The received field before the beam (complex64, H x W): (diffuse x scatterers +
     specular) x two-way attenuation, the specular's held at a bone's surface (and the
-    cortex's echo and its ringing partly coherent: husp.scanner.scatterers).
+    cortex's echo and its ringing partly coherent: husp.scanner.scatterers). `coherent`
+    (a list): the interfaces' coherent echo outside the bone's surface and ring (the
+    specular x its attenuation) is appended to it instead of added to the field, for the
+    PSF's axial pass of its own (point_spread's `coherent`).
     `index_affine` (3x4) the plane points' fractional index on the scatterers' lattice,
     `alpha` (H, W) the one-way attenuation (dB/cm/MHz) under each pixel, `path_db_mhz`
     (W,) the one-way integral above row 0 (dB/MHz; a zoomed view starts below the skin),
@@ -264,7 +283,10 @@ def scatter(
     with timed(clock, "scatter: attenuation"):
         att = attenuate(field, alpha, mm_px, beam.frequency_mhz, path_db_mhz, engine)
     if tissue is None or not tissue.bone.any() or beam.voxel_mm <= 0:
-        field += specular * att
+        if coherent is not None:
+            coherent.append(specular * att)
+        else:
+            field += specular * att
         return field
     # a bone surface's echo and the cortex's ringing behind it are heard with the path to
     # the surface, as the build's; the echo is partly coherent along the surface, and so is
@@ -280,6 +302,10 @@ def scatter(
             held = specular * scatterers.held_at_bone(att, tissue.bone)
             surface = scatterers.bone_surface(tissue.bone, mm_px)
             ring = scatterers.bone_ring(tissue.bone, mm_px)
+        if coherent is not None:  # the bone's echo stays in the field, the rest apart
+            bone = surface | ring
+            coherent.append(np.where(bone, np.float32(0), held))
+            held = np.where(bone, held, np.float32(0))
         scatterers.add_bone_echo(field, held, surface, ring, facets, a, beam.voxel_mm, seed, at,
                                  engine)  # fmt: skip
     return field
@@ -311,9 +337,12 @@ def point_spread(
     beam: Beam,
     noise: np.ndarray | None = None,
     engine: str | None = None,
+    coherent: np.ndarray | None = None,
 ) -> np.ndarray:
     """The field convolved with the depth-dependent PSF (energy-normalised: unit-power
-    white scatter keeps unit power), H x W complex64; plus `noise` (white, the receiver's)
+    white scatter keeps unit power), H x W complex64, plus `coherent` (the interfaces'
+    coherent echo, scatter's; None: none) through the beam's own axial width
+    (coherent_sigma_px) and the same lateral one; plus `noise` (white, the receiver's)
     band-limited axially as the echoes and laterally over the focal width at every depth
     (each line's noise comes from its own sub-aperture's channels: a defocused echo spreads,
     the noise does not; through the echoes' PSF it smeared into streaks deep down). The
@@ -322,20 +351,26 @@ def point_spread(
     (husp.scanner.psf)."""
     w = field.shape[1]
     sig_ax, sig, sig_noise, pad = _psf_sigmas_and_pad(beam, depths_mm)
+    mm_px = float(depths_mm[1] - depths_mm[0]) if len(depths_mm) > 1 else 1.0
+    sig_c = coherent_sigma_px(beam, mm_px)
     if kernel.check_engine(engine) == "fast" and psf.supports(w, pad):
-        return psf.point_spread(field, sig_ax, sig, sig_noise, pad, noise)
+        return psf.point_spread(field, sig_ax, sig, sig_noise, pad, noise,
+                                None if coherent is None else (coherent, sig_c))  # fmt: skip
     n = sfft.next_fast_len(w + 2 * pad)
     k = sfft.fftfreq(n)
     norm_ax = np.sqrt(2.0 * np.sqrt(np.pi) * sig_ax)
 
-    def axial_spectrum(x: np.ndarray) -> np.ndarray:
-        ax = np.empty_like(x)
-        ax.real = ndimage.gaussian_filter1d(x.real, sig_ax, axis=0, mode="reflect")
-        ax.imag = ndimage.gaussian_filter1d(x.imag, sig_ax, axis=0, mode="reflect")
+    def axial_spectrum(x: np.ndarray, sigma: float = sig_ax, scale: float = 1.0) -> np.ndarray:
+        ax = np.empty(x.shape, np.complex64)
+        ax.real = ndimage.gaussian_filter1d(x.real, sigma, axis=0, mode="reflect") * scale
+        ax.imag = ndimage.gaussian_filter1d(x.imag, sigma, axis=0, mode="reflect") * scale
         row = np.pad(ax, ((0, 0), (pad, n - w - pad)), mode="reflect" if pad < w else "wrap")
         return sfft.fft(row, axis=1, workers=2)
 
     spec = axial_spectrum(field)
+    if coherent is not None:  # energy-normalised at its own sigma (the gain holds norm_ax's)
+        spec += axial_spectrum(np.asarray(coherent, np.complex64), sig_c,
+                               math.sqrt(sig_c / sig_ax))  # fmt: skip
     gain = np.exp(-2.0 * (np.pi * sig[:, None] * k[None, :]) ** 2)
     gain *= (norm_ax * np.sqrt(2.0 * np.sqrt(np.pi) * sig))[:, None]
     spec *= gain.astype(np.float32)
@@ -428,12 +463,13 @@ def form_image(
 ) -> np.ndarray:
     """Stages 2-4 on sampled echo images (`haze`: the echo model's shadow haze, or None):
     the uint8 B-mode image. `clock`: each stage's time is added to it (`timed`)."""
+    coherent: list = []
     with timed(clock, "scatter"):
         field = scatter(diffuse, specular, alpha, depths_mm, beam, index_affine, seed,
-                        path_db_mhz, engine, at, tissue, clock)  # fmt: skip
+                        path_db_mhz, engine, at, tissue, clock, coherent)  # fmt: skip
     h, w = field.shape
     with timed(clock, "psf"):
-        blurred = point_spread(field, depths_mm, beam, None, engine)
+        blurred = point_spread(field, depths_mm, beam, None, engine, coherent[0])
     with timed(clock, "noise"):
         sig_ax, sig_noise = noise_sigmas_px(beam, depths_mm)
         blurred += ReceiverNoise(engine).frame(w, h, sig_ax, sig_noise, noise_seed, 0, beam.noise)
@@ -584,12 +620,13 @@ class Scanner:
                 diffuse, specular, alpha, path, tissue, haze = self.sample(
                     plane, view, labels, at, sampling
                 )
+            coherent: list = []  # the interfaces' echo: its own axial width (point_spread)
             with timed(self.clock, "scatter"):
                 field = scatter(diffuse, specular, alpha, depths, beam,
                                 plane_to_index(self.labels, plane), self.params.seed, path,
-                                self.kernels, at, tissue, self.clock)  # fmt: skip
+                                self.kernels, at, tissue, self.clock, coherent)  # fmt: skip
             with timed(self.clock, "psf"):
-                field = point_spread(field, depths, beam, None, self.kernels)
+                field = point_spread(field, depths, beam, None, self.kernels, coherent[0])
             self.fields.put(key, arrays, field, haze)
         else:
             field, haze = kept
