@@ -204,7 +204,7 @@ def test_formed_fascia_and_muscle_are_as_bright_as_the_built_ones(formed_wrist_s
     keeps little of a sheet thinner than a voxel; with the textures' power spread down the
     beam (bmode.textures_along_the_beam, since removed) 127.5 and 31.6 (mean/SD 4.07); with
     the echo sampled in power (husp.scanner.echo_sample) and the textures stored voxel for
-    voxel 133.0 and 33.1 (built 128.3, 32.3; mean/SD 4.06), the spread kept 138.4 (+8 %)."""
+    voxel 133.1 and 33.0 (built 128.3, 32.3; mean/SD 4.06), the spread kept 138.4 (+8 %)."""
     formed = formed_wrist_stats
     built = _slab_stats("wrist forearm SAX")
     for tissue in ("fascia", "muscle"):
