@@ -30,6 +30,7 @@ reverberation clutter and noise that the TGC keeps even (the shadow's grey, docs
 from __future__ import annotations
 
 import copy
+import zlib
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -271,7 +272,7 @@ def _diffuse_speckle(phantom, params: BModeParams, tissues, rng) -> np.ndarray:
     bs = np.array([_tissue_of(k, tissues).backscatter_db for k in kinds], dtype=np.float32)
     amp = (10.0 ** (bs / 20.0)).astype(np.float32)[lab]
     s = complex_gaussian(rng, lab.shape)
-    _correlate_laterally(s, lab, kinds, tissues, phantom.grid, params, rng)
+    _correlate_laterally(s, lab, kinds, tissues, phantom.grid, params)
     s *= amp
     return s
 
@@ -299,13 +300,11 @@ def _add_textures(s: np.ndarray, phantom, params: BModeParams, tissues, rng) -> 
             if tex == "fat":
                 _fat_texture(s, own, g, rng, box)
             elif tex == "skin":
-                _old_texture_draws(rng, tex, own, g.spacing_mm)
                 skin.add_skin_echo(sub, own, prim, g, box, _own_rng(params, st), params.seed,
                                    st.label)  # fmt: skip
             elif tex == "muscle":
                 _muscle_texture(sub, own, g, box, rng, st, on_bone[box], params)
             elif tex in ("tendon", "ligament"):
-                _old_texture_draws(rng, tex, own, g.spacing_mm)
                 tendon_texture.add_fibrillar_echo(
                     sub, own, prim, g, box, _own_rng(params, st), FIBRIL_LEVEL[tex],
                     rim=st.paratenon, on_bone=on_bone[box],
@@ -354,24 +353,17 @@ def _own_rng(params: BModeParams, structure) -> np.random.Generator:
     return np.random.default_rng([params.seed, structure.label, 0x7E47])
 
 
-def _old_texture_draws(rng: np.random.Generator, tex: str, own: np.ndarray, ds: float) -> None:
-    """Draw from the shared generator what the skin's and the tendons' old textures drew
-    (before skin.py and tendon_texture.py, which draw from their own): the other tissues'
-    seeded draws, and so the figures docs/phantom.md §8 tuned, stay as they were."""
-    if tex == "skin":
-        rng.random(int(own.sum()))
-    else:
-        size = (int(80 / ds), int(80 / ds))
-        rng.standard_normal(size)
-        rng.uniform(0, 2 * np.pi, size)
-
-
-def _correlate_laterally(s, lab, kinds, tissues, grid, params, rng):
+def _correlate_laterally(s, lab, kinds, tissues, grid, params):
     """Replace the unit speckle of each tissue with a lateral correlation length by a field
     correlated across the beam over that length, white along it. Correlated scatterers add
     up coherently in the beam, so the field is scaled at each depth by the beam's power gain
-    over it: the tissue's mean echo stays its backscatter level."""
+    over it: the tissue's mean echo stays its backscatter level. Each kind's field is drawn
+    over the whole grid from its own generator (_kind_rng), so a voxel's scatterer does not
+    depend on where the tissue's other voxels lie: a moved border changes the voxels it
+    moves and nothing else (drawn over the kind's bounding box from the shared generator, a
+    border moved past the box redrew every muscle's speckle and every later texture, §8)."""
     ds = grid.spacing_mm
+    beam = _lateral_sigma_vox(params, grid.axis(2), ds)
     for kind in sorted(set(kinds)):
         corr = _tissue_of(kind, tissues).lateral_corr_mm
         if corr <= 0:
@@ -379,14 +371,15 @@ def _correlate_laterally(s, lab, kinds, tissues, grid, params, rng):
         values = np.array([k == kind for k in kinds])[lab]
         if not values.any():
             continue
-        box = _bounding_box(values)
-        own = values[box]
-        field = textures.laterally_correlated_speckle(rng, own.shape, corr / ds)
-        zs = grid.axis(2)[box[2]]
-        beam = _lateral_sigma_vox(params, zs, ds)
+        field = textures.laterally_correlated_speckle(_kind_rng(params, kind), lab.shape, corr / ds)
         gain = np.array([_beam_power_gain(corr / ds / 2.3548, b) for b in beam])
         field *= (1.0 / gain).astype(np.float32)[None, None, :]  # two lateral axes
-        s[box][own] = field[own]
+        s[values] = field[values]
+
+
+def _kind_rng(params: BModeParams, kind: str) -> np.random.Generator:
+    """A tissue kind's own generator (seeded by the synthesis's seed and the kind's name)."""
+    return np.random.default_rng([params.seed, zlib.crc32(kind.encode("utf-8")), 0x5BEC])
 
 
 def _beam_power_gain(sigma_field: float, sigma_beam: float) -> float:
@@ -401,15 +394,6 @@ def _beam_power_gain(sigma_field: float, sigma_beam: float) -> float:
     k /= np.sqrt((k**2).sum())
     h /= np.sqrt((h**2).sum())
     return float((np.convolve(k, h) ** 2).sum())
-
-
-def _bounding_box(mask: np.ndarray) -> tuple[slice, ...]:
-    out = []
-    for axis in range(mask.ndim):
-        other = tuple(a for a in range(mask.ndim) if a != axis)
-        idx = np.nonzero(mask.any(axis=other))[0]
-        out.append(slice(int(idx[0]), int(idx[-1]) + 1))
-    return tuple(out)
 
 
 def complex_gaussian(rng: np.random.Generator, shape) -> np.ndarray:
@@ -433,7 +417,9 @@ def _fat_texture(s, own, g, rng, box):
     gaps = ndimage.gaussian_filter(rng.standard_normal((nx, ny)), 1.2 / g.spacing_mm)
     sheet &= (gaps > np.quantile(gaps, 0.5))[:, :, None]
     m = own & sheet
-    s[box][m] = s[box][m] * 2.5 + 2.5 * textures.random_phase_field(rng, int(m.sum()))
+    # drawn over the box (the primitive's, not the fat's voxels), so a moved border changes
+    # no other voxel's draw
+    s[box][m] = s[box][m] * 2.5 + 2.5 * textures.random_phase_field(rng, own.shape)[m]
 
 
 def _on_bone(lab, kinds, tissues, ds):
@@ -511,7 +497,7 @@ def _vessel_wall(sub, own, tube, rho, g, box, rng, wall_mm, level):
     else:
         rmin = min(tube.semi)
     wall = own & np.broadcast_to(rho > 1.0 - wall_mm / rmin, own.shape)
-    sub[wall] = level * complex_gaussian(rng, (int(wall.sum()),))
+    sub[wall] = level * complex_gaussian(rng, own.shape)[wall]
 
 
 def impedance_and_attenuation(phantom, tissues=TISSUES):
