@@ -16,10 +16,12 @@ nerves, vessels, bones and the skin keep their analytic outlines (their own text
 drawn in their primitives' coordinates); the field fades out above UNDULATION_FROM_MM (the
 skin's layers as before) and within BONE_HOLD_MM of a bone.
 
-OFF in the bundled build (UNDULATION_SD_MM = 0: the labels bit for bit as before): tried
-at TRIED_SD_MM it brought the shoulder's fascia into the band but redrew every muscle's
-speckle (bmode's shared generator draws over the muscles' bounding box, which the moved
-borders widen) and tipped two guarded figures out (docs/phantom.md §8, the tenth tuning).
+On in the bundled build (UNDULATION_SD_MM). Tried first with bmode drawing the muscles'
+speckle over their bounding box from the shared generator, it redrew every muscle's speckle
+and every later texture (a moved border widened the box) and was left off; every random
+field of the echo model is now drawn independent of where the labels lie, so the moved
+borders change the echo at the borders alone (docs/phantom.md §8, the tenth and eleventh
+tunings).
 """
 
 from __future__ import annotations
@@ -31,13 +33,10 @@ from scipy import ndimage
 
 from husp.phantom.shapes import Grid, box_of
 
-#: SD of the borders' displacement in depth (mm): 0, off, in the bundled build (tried at
-#: TRIED_SD_MM and not kept: docs/phantom.md §8, the tenth tuning, the muscles' borders'
-#: course)
-UNDULATION_SD_MM = 0.0
-#: the amplitude the trial chose from the real streaks' tilt (mm): a median slope of
-#: 0.674 * 0.25 / 1.41 = 0.12, 6.8 deg, against the real streaks' 7.3 deg
-TRIED_SD_MM = 0.25
+#: SD of the borders' displacement in depth (mm): a median slope of 0.674 * 0.25 / 1.41 =
+#: 0.12, 6.8 deg, against the real streaks' 7.3 deg (docs/phantom.md §8, the tenth tuning;
+#: kept by the eleventh on the ten cases' streaks)
+UNDULATION_SD_MM = 0.25
 #: the Gaussian (SD, mm) that smooths the field: correlated over ~sqrt(2) times this
 UNDULATION_SIGMA_MM = 1.0
 #: the field is zero above this depth and full from UNDULATION_FROM_MM + 1.5 mm down
