@@ -105,8 +105,9 @@ def test_the_deltoid_top_border_is_no_level_line():
 
 def test_the_shoulder_slabs_fascia_streaks_are_tilted_along_their_course():
     """The shoulder band slab's fascia (the deltoid's borders), undulated: the tilts of its
-    streaks' 5 mm pieces spread as the real scan's (SD 9.6 deg, |median| 7.3; here 7.0 and
-    3.3); the bundled analytic level border reads SD 3.7 deg, |median| 1.7."""
+    streaks' 5 mm pieces spread as the real scan's (SD 9.6 deg, |median| 7.3; here 7.5 and
+    4.6); the analytic level border reads SD 6.8 deg, |median| 1.9 (3.7 and 1.7 on main's
+    draw)."""
     region, ph = _shoulder()
     _, y_mm, x_mm, depth_mm = realism.BAND_SLABS["shoulder SAX"]
     slab = realism.phantom_slab(ph, y_mm, 4.0)
