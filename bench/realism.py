@@ -37,7 +37,7 @@ DEFAULT_REAL = Path("data/plus/TestImages/BoneUltrasound_L14.igs.mha")
 
 
 def real_images(seq_path: Path, config: Path | None, frames, rows, cols, mm_per_px,
-                line_search_mm: float = 1.0):  # fmt: skip
+                line_search_mm: float = realism.REAL_LINE_SEARCH_MM):  # fmt: skip
     seq = read_sequence_file(seq_path)
     if seq.pixels is None:
         raise CaseError(seq_path.name, None, "has no image frames")
@@ -92,20 +92,22 @@ def phantom_images(case_dir: Path, synthesis: str = "auto"):
 
 
 def print_line_at_peak(reals, seq, args, frames) -> None:
-    """The real bone line's figures where it lies at its brightest row: the band's line
-    (its finder's row moved within 1 mm) lies on the glow under the cortex's peak in most
-    columns (docs/phantom.md §8, the tenth tuning); REAL_LINE_SEARCH_MM reaches the peak."""
+    """Where the real bone line lies: at its brightest row (REAL_LINE_SEARCH_MM, the
+    reference) in most columns, and the figures of the line moved within 1 mm only, which
+    stops on the glow under the cortex's peak (the reference up to the tenth tuning,
+    docs/phantom.md §8), for comparison."""
     at = np.mean([realism.line_at_peak(im) for im in reals])
-    peaks, _ = real_images(seq, args.config, frames, args.muscle_rows, args.muscle_cols,
-                           args.mm_per_px, realism.REAL_LINE_SEARCH_MM)  # fmt: skip
-    at_peak = np.mean([realism.line_at_peak(im) for im in peaks])
-    st = realism.tissue_stats(peaks)
+    glow, _ = real_images(seq, args.config, frames, args.muscle_rows, args.muscle_cols,
+                          args.mm_per_px, 1.0)  # fmt: skip
+    at_glow = np.mean([realism.line_at_peak(im) for im in glow])
+    st = realism.tissue_stats(glow)
     said = "; ".join(
         f"{name} " + ", ".join(f"{k} {v:.2f}" for k, v in st[name].figures().items())
         for name in ("bone surface", "shadow")
     )
-    print(f"real bone line at its peak in {at:.0%} of its columns; found within "
-          f"{realism.REAL_LINE_SEARCH_MM:g} mm, in {at_peak:.0%}: {said}")  # fmt: skip
+    print(f"real bone line at its peak in {at:.0%} of its columns (found within "
+          f"{realism.REAL_LINE_SEARCH_MM:g} mm); within 1 mm, on the glow under it, in "
+          f"{at_glow:.0%}: {said}")  # fmt: skip
 
 
 def print_table(real, phantom, label: str) -> None:

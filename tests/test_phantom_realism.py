@@ -120,8 +120,8 @@ def test_the_real_line_is_taken_at_its_peak_over_a_long_glow():
     """A cortex whose echo glows on for 3 mm under its peak (as the real humeral line's
     does, docs/phantom.md §8, the tenth tuning): the finder's row (the deepest bright row
     with nothing bright under it) lies in the glow, over 1 mm under the peak, and the real
-    scan's masks take the line at the peak (REAL_LINE_SEARCH_MM), not at a 1 mm window's
-    edge on the glow's slope (the 1 mm window the band's figures keep)."""
+    scan's masks take the line at the peak (by default: REAL_LINE_SEARCH_MM), not at a
+    1 mm window's edge on the glow's slope (the reference up to the tenth tuning)."""
     h, w = 600, 600
     env = np.abs(_speckle((h, w), 1.0, 3.0, seed=5))
     rows = np.arange(h)[:, None] * MM
@@ -133,8 +133,7 @@ def test_the_real_line_is_taken_at_its_peak_over_a_long_glow():
     img = np.clip(img + 200.0 * glow * np.ones((1, w)), 0, 255).astype(np.uint8)
     raw = realism.find_bone_line(img, MM)
     assert np.nanmedian(raw) * MM - line_mm > 1.0  # the finder's row is in the glow
-    im = realism.real_masks(img, MM, muscle_rows=(200, 300), muscle_cols=(0, 600),
-                            line_search_mm=realism.REAL_LINE_SEARCH_MM)  # fmt: skip
+    im = realism.real_masks(img, MM, muscle_rows=(200, 300), muscle_cols=(0, 600))
     assert realism.line_at_peak(im) > 0.95
     line = im.bone_line
     found = line[np.isfinite(line)]

@@ -254,6 +254,35 @@ def line_at_peak(im: Labelled, within_mm: float = 1.0) -> float:
     return float(np.mean(ax[rows, cols] >= np.asarray(near)))
 
 
+#: the depths about the bone line's peak (mm, + below) at which `line_profile` reads it
+LINE_PROFILE_MM = (-1.0, -0.5, -0.25, 0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0)
+
+
+def line_profile(images: list[Labelled], depths_mm=LINE_PROFILE_MM) -> dict[float, float]:
+    """The bone line's mean grey at each depth of `depths_mm` from its row (its peak, the
+    line as found) down each of its columns, pooled over `images` (the image smoothed over
+    0.03 mm along the beam, as line_thickness_mm takes it): the line's shape down the beam.
+    The real line at its peak (BoneUltrasound_L14) is one sharp peak about the pulse's
+    length over a glow falling into the shadow: 124, 170, 131 grey at -0.25, 0, +0.25 mm,
+    82 at +1, 47 at +2 (docs/phantom.md §8, the tenth and eleventh tunings)."""
+    vals: dict[float, list[np.ndarray]] = {d: [] for d in depths_mm}
+    for im in images:
+        line = im.bone_line
+        if line is None or not np.isfinite(line).any():
+            continue
+        sm = ndimage.gaussian_filter1d(im.pixels.astype(np.float32), 0.03 / im.mm_per_px, axis=0)
+        cols = np.flatnonzero(np.isfinite(line))
+        for d in depths_mm:
+            rows = np.round(line[cols] + d / im.mm_per_px).astype(int)
+            ok = (rows >= 0) & (rows < sm.shape[0])
+            vals[d].append(sm[rows[ok], cols[ok]])
+    out = {}
+    for d, v in vals.items():
+        v = np.concatenate(v) if v else np.zeros(0)
+        out[d] = float(v.mean()) if v.size >= 20 else float("nan")
+    return out
+
+
 def line_course(line: np.ndarray, mm_per_px: float, smooth_mm: float = 1.0) -> np.ndarray:
     """The line's course: its rows smoothed along it over `smooth_mm` (a Gaussian's FWHM;
     the per-column peak's one-pixel jitter is not the line's course), carried over its
@@ -329,13 +358,13 @@ def bone_masks(shape, line: np.ndarray, mm_per_px: float, thickness_mm: float) -
 # ------------------------------------------------------------------ the two kinds of image
 #: how far from the real finder's row (`find_bone_line`: the deepest bright row with nothing
 #: bright under it, the bottom of the glow under the cortex) its brightest row must be looked
-#: for (mm). On BoneUltrasound_L14 that row lies 1.37 mm (median) over the finder's: the 1 mm
-#: window the band's figures use stops at its edge in 74-91 % of the columns of frames 5, 10
-#: and 15, on the glow's slope under the peak; a 2 mm window in 4-7 %, and 3 mm reads the same
+#: for (mm). On BoneUltrasound_L14 that row lies 1.37 mm (median) over the finder's: a 1 mm
+#: window stops at its edge in 74-91 % of the columns of frames 5, 10 and 15, on the glow's
+#: slope under the peak (the band's figures up to the tenth tuning were taken there: they
+#: described the glow, not the line); a 2 mm window in 4-7 %, and 3 mm reads the same
 #: figures. The phantom's line starts at its label's surface, whose brightest row lies within
-#: 1 mm (0.19 mm under it, median), so `phantom_masks` keeps 1 mm. `real_masks` takes the 1 mm
-#: window unless told (docs/phantom.md §8, the tenth tuning: the line at its peak moves the
-#: real bone surface's and shadow's figures, and the shadow's tuning is measured against them)
+#: 1 mm (0.19 mm under it, median), so `phantom_masks` keeps 1 mm. `real_masks` takes this
+#: window by default (docs/phantom.md §8, the tenth and eleventh tunings)
 REAL_LINE_SEARCH_MM = 2.0
 
 
@@ -344,14 +373,14 @@ def real_masks(
     mm_per_px: float,
     muscle_rows=(110, 230),
     muscle_cols=(250, 550),
-    line_search_mm: float = 1.0,
+    line_search_mm: float = REAL_LINE_SEARCH_MM,
 ) -> Labelled:
     """A real scan's tissues: muscle in the rectangle of rows/columns given (the issue's
     figures for BoneUltrasound_L14), the bone line found automatically and moved to the
-    brightest row within `line_search_mm` of it (1 mm, the band's figures; the line's peak
-    needs REAL_LINE_SEARCH_MM), fascia = the bright streaks (over the muscle's mean + 2 SD
-    after a 0.1 mm smoothing) between 2 mm under the top of the image and 1.5 mm above the
-    bone line."""
+    brightest row within `line_search_mm` of it (REAL_LINE_SEARCH_MM reaches the line's
+    peak; 1 mm stops on the glow under it, the figures before the eleventh tuning),
+    fascia = the bright streaks (over the muscle's mean + 2 SD after a 0.1 mm smoothing)
+    between 2 mm under the top of the image and 1.5 mm above the bone line."""
     h, w = img.shape
     muscle = np.zeros((h, w), bool)
     muscle[muscle_rows[0] : muscle_rows[1], muscle_cols[0] : muscle_cols[1]] = True
