@@ -461,16 +461,57 @@ def test_shadow_measures_read_known_images():
 
 def test_the_real_line_is_taken_at_its_brightest_row(shared):
     """The real scan's bone line lies at its brightest row (the image smoothed over 0.1 mm
-    along the beam) with REAL_LINE_SEARCH_MM, as the phantom's does with 1 mm: the real
-    finder's row lies in the glow under the cortex, 1.37 mm under the peak (median), and
-    the 1 mm window the band's figures keep stops at its edge on the glow's slope
-    (docs/phantom.md §8, the tenth tuning): in frames 5, 10 and 15 no row within 1 mm of
-    the line is brighter in 96-100 % of the columns with REAL_LINE_SEARCH_MM, in 1-16 % with
-    1 mm."""
+    along the beam) by default (REAL_LINE_SEARCH_MM), as the phantom's does with 1 mm: the
+    real finder's row lies in the glow under the cortex, 1.37 mm under the peak (median),
+    and a 1 mm window (the reference up to the tenth tuning) stops at its edge on the
+    glow's slope (docs/phantom.md §8, the tenth and eleventh tunings): in frames 5, 10 and
+    15 no row within 1 mm of the line is brighter in 96-100 % of the columns by default,
+    in 1-16 % with 1 mm."""
     seq = read_sequence_file(shared(*PLUS))
     for f in (5, 10, 15):
         img = np.asarray(seq.pixels[f], np.uint8)
-        peak = realism.real_masks(img, REAL_MM_PER_PX, line_search_mm=realism.REAL_LINE_SEARCH_MM)
+        peak = realism.real_masks(img, REAL_MM_PER_PX)
         assert np.isfinite(peak.bone_line).sum() > 100
         assert realism.line_at_peak(peak) >= 0.9, (f, realism.line_at_peak(peak))
-        assert realism.line_at_peak(realism.real_masks(img, REAL_MM_PER_PX)) < 0.2
+        glow = realism.real_masks(img, REAL_MM_PER_PX, line_search_mm=1.0)
+        assert realism.line_at_peak(glow) < 0.2
+
+
+def test_line_profile_reads_a_known_line():
+    """realism.line_profile on a line whose depth profile is known: a Gaussian peak of
+    0.3 mm FWHM at 200 grey over a glow falling 10 grey a mm into a shadow of 20."""
+    mm, h, w = 0.05, 400, 100
+    d = (np.arange(h) - 150) * mm
+    prof = 200.0 * np.exp(-4 * np.log(2) * (d / 0.3) ** 2)
+    prof = np.maximum(prof, np.where(d > 0, np.maximum(60.0 - 10.0 * d, 20.0), 20.0))
+    img = np.repeat(np.clip(prof, 0, 255)[:, None], w, axis=1).astype(np.uint8)
+    im = realism.Labelled(img, {}, mm, np.full(w, 150.0))
+    got = realism.line_profile([im])
+    assert got[0.0] == pytest.approx(200.0, rel=0.05)  # less the 0.03 mm smoothing
+    assert got[-0.25] == pytest.approx(200.0 * 2 ** (-4 * (0.25 / 0.3) ** 2), rel=0.15)
+    assert got[0.25] == pytest.approx(57.5, rel=0.05)  # the glow over the peak's flank
+    assert got[1.0] == pytest.approx(50.0, abs=2.0) and got[3.0] == pytest.approx(30.0, abs=2.0)
+    assert got[-1.0] == pytest.approx(20.0, abs=2.0)
+    assert all(np.isnan(v) for v in realism.line_profile([realism.Labelled(img, {}, mm)]).values())
+
+
+def test_the_bone_line_is_a_sharp_peak_over_a_glow(shared):
+    """The real line at its peak is one sharp peak about the pulse's length over a glow
+    (docs/phantom.md §8, the eleventh tuning): 1.24 mm across at half its height above the
+    shadow, its ACF 0.39 mm down the beam, its grey at 0.25 mm either side of the peak
+    0.73-0.77 of the peak's. The phantom's cortex echo spread over 1.0 mm of depth with a
+    30 dB/mm tail (up to the tenth tuning) was a smooth bump: 1.69 and 1.58 mm thick on the
+    forearm and shoulder slabs, ACF 0.52 and 0.64; spread over 0.3 mm with an 18 dB/mm tail
+    (bmode.BONE_DEPTH_SPREAD_MM, the presets' surface_decay_db_per_mm) 1.26-1.35 mm and
+    0.42-0.53."""
+    seq = read_sequence_file(shared(*PLUS))
+    real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
+    rp = realism.line_profile(real)
+    assert rp[0.0] > 1.2 * max(rp[-0.25], rp[0.25]) and rp[1.0] < 0.6 * rp[0.0], rp
+    for name in ("wrist forearm SAX", "shoulder SAX"):
+        st = _slab_stats(name)["bone surface"].figures()
+        assert st["line thickness mm"] < 1.45, (name, st)
+        assert st["ACF axial mm"] < 0.58, (name, st)
+        p = realism.line_profile([_slab_labelled(name)])
+        # a peak: brighter than 0.25 mm either side of it, and fallen by the first mm
+        assert p[0.0] > 1.1 * max(p[-0.25], p[0.25]) and p[1.0] < 0.65 * p[0.0], (name, p)

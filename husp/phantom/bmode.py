@@ -86,7 +86,13 @@ EPIMYSIUM_ON_BONE_MM = 0.4
 HARD_MRAYL = 2.3
 
 #: the depth over which a bone surface's echo is spread (FWHM, mm): its roughness in depth
-BONE_DEPTH_SPREAD_MM = 1.0
+#: within the beam's footprint. The real line at its peak (BoneUltrasound_L14, frames
+#: 5/10/15) is one sharp peak about the pulse's length over a glow: each column's peak row
+#: follows the line within 0.08-0.14 mm SD, its ACF 0.39 mm down the beam against muscle
+#: speckle's 0.48 (docs/phantom.md §8, the tenth and eleventh tunings); 1.0 mm (up to the
+#: tenth tuning) drew a smooth bump 1.5-2 mm wide (ACF 0.52-0.83, lines 1.5-1.8 mm thick
+#: against 1.24). The glow under it is the tail (`surface_decay_db_per_mm`, presets 18)
+BONE_DEPTH_SPREAD_MM = 0.3
 #: the length over which a bone surface's echo keeps its phase (mm)
 BONE_PHASE_MM = 0.8
 #: the SD (mm) of the Gaussian over which the cortex echo's lognormal roughness is correlated
@@ -102,17 +108,26 @@ BONE_ROUGHNESS_MM = 0.5
 #: varies by 6-8 dB SD along itself). Its texture, that depth profile taken out, has a
 #: level SD of about 2.3 dB (many paths heard in power, averaged over the PSF's footprint)
 #: and an ACF of 0.91 mm across and 0.73 along the beam in image rows, but 3.3 and 1.2 mm
-#: resampled along its sloping line: a phantom's line lies nearly flat, so its rows run
-#: along it, and the texture is set between (FWHM across and along the beam, mm)
-SHADOW_HAZE_ACF_MM = (1.6, 1.0)
+#: resampled along its sloping line. Those figures hung off the line found on the glow
+#: under the cortex; from the line at its peak (realism.REAL_LINE_SEARCH_MM, the eleventh
+#: tuning) the texture with the fall taken out (each pixel over the mean grey at its depth
+#: below the line) reads 2.06 mm across in image rows and 2.3 dB, the band's ACF 2.18 mm
+#: across (FWHM across and along the beam, mm)
+SHADOW_HAZE_ACF_MM = (2.0, 1.0)
 SHADOW_HAZE_SD_DB = 2.2
 #: the fall from the line: a ring SHADOW_RING_DB over the floor down to SHADOW_RING_FROM_MM
-#: under the surface, falling at SHADOW_RING_DB_PER_MM below it as the display shows it
-#: (the real profile: +5 dB at 2 mm, +3 at 3, the floor from 4 mm; nearer the line its own
-#: echo covers it, and a dim flank of a curved bone has no bright glow under it)
-SHADOW_RING_DB = 5.0
+#: under the surface, falling at SHADOW_RING_DB_PER_MM below it as the display shows it.
+#: The real profile below the line at its peak (39, 32, 25, 21 grey at 2.5, 3, 4, 5 mm;
+#: 47 at 2 mm) through the presets' grey map: +8.6 dB over the floor at 2 mm, +6.3 at 2.5,
+#: +4.1 at 3, +1.7 at 4, +0.2 at 5: 8 dB falling at 6 dB/mm, summed in power with the
+#: floor (taken from the line on the glow, 0.3-1.4 mm deeper, it read +5 dB at 2 mm falling
+#: at 5 dB/mm, the tenth tuning). Nearer the line its own echo (the tail) covers it: there
+#: it falls toward the surface at the same rate (held at 8 dB up to the surface it widened
+#: the line's half maximum by 0.05-0.1 mm, the shoulder slab's 1.27 -> 1.35 mm), and a dim
+#: flank of a curved bone has no bright glow under it (the line's weight)
+SHADOW_RING_DB = 8.0
 SHADOW_RING_FROM_MM = 2.0
-SHADOW_RING_DB_PER_MM = 5.0
+SHADOW_RING_DB_PER_MM = 6.0
 #: dB of the shadow for each dB of the line's echo above it (the real scan's slope)
 SHADOW_LINE_SLOPE = 0.2
 
@@ -566,8 +581,8 @@ def specular_and_transmission(zmap: np.ndarray, ds: float, params: BModeParams):
     rough *= params.bone_roughness / max(float(rough.std()), 1e-9)
     rough = np.exp(rough - 0.5 * params.bone_roughness**2).astype(np.float32)
     # the cortex is rough in depth too: within the beam's footprint its surface lies over
-    # ~BONE_DEPTH_SPREAD_MM, so the line's echo spreads over that depth (the real line's
-    # ~1.8 mm thickness with its glow above and below the brightest row, §8)
+    # ~BONE_DEPTH_SPREAD_MM, so the line's echo spreads over that depth (the real line at
+    # its peak: a sharp peak about the pulse's length, its glow the tail below, §8)
     # only the step into the bone (r > 0) echoes: its far side lies in its own shadow
     face = ndimage.gaussian_filter1d(
         spec[cols] * hc * (r[cols] > 0),
@@ -649,8 +664,9 @@ def shadow_clutter(hard: np.ndarray, cols, shape, cortex: np.ndarray, rng, ds: f
     complex, before the beam), before the TGC. The bone lets nothing through, so the shadow
     shows the scanner's clutter: the line's echo heard again below it (the real shadow
     follows the line above it column by column and copies nothing of the layers above),
-    falling from the line (a ring SHADOW_RING_DB over the floor to SHADOW_RING_FROM_MM
-    under the surface, falling at SHADOW_RING_DB_PER_MM below it) onto a floor at
+    falling from the line (a ring SHADOW_RING_DB over the floor at SHADOW_RING_FROM_MM
+    under the surface, falling at SHADOW_RING_DB_PER_MM below it and, under the line's own
+    tail, above it) onto a floor at
     `shadow_floor_db` re the display's white (top_db: the gain the sonographer sets for
     the tissue sets the clutter's grey too), even with depth as the TGC shows it; and
     SHADOW_LINE_SLOPE dB brighter for each dB of the line's echo over its median (the
@@ -676,7 +692,7 @@ def shadow_clutter(hard: np.ndarray, cols, shape, cortex: np.ndarray, rng, ds: f
     # the fall from the surface (the first voxel mostly bone) down, as the display shows it
     below = np.maximum.accumulate(hard >= 0.5, axis=-1)
     d_mm = np.maximum(np.cumsum(below, axis=-1, dtype=np.float32) - 1.0, 0.0) * np.float32(ds)
-    ring_db = SHADOW_RING_DB - SHADOW_RING_DB_PER_MM * np.maximum(d_mm - SHADOW_RING_FROM_MM, 0)
+    ring_db = SHADOW_RING_DB - SHADOW_RING_DB_PER_MM * np.abs(d_mm - SHADOW_RING_FROM_MM)
     fall = np.sqrt(1.0 + below * 10 ** (ring_db / 10))
     level = 10 ** ((params.top_db + params.shadow_floor_db) / 20)
     level = (level * onset * fall * tex / gain).astype(np.float32)
