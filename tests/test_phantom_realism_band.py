@@ -34,6 +34,11 @@ IN_BAND = {
         ("fascia", "mean/SD"),
         ("fascia", "ACF axial mm"),
         ("fascia", "ACF lateral mm"),
+        # against the real line at its peak (realism.REAL_LINE_SEARCH_MM, the eleventh
+        # tuning: 124, 119, 3.55, 0.39, 0.81, 1.24 where the glow's line read 107, 100, 2.95,
+        # 0.52, 0.79, 1.68): the cortex's echo at the pulse's length (BONE_DEPTH_SPREAD_MM
+        # 0.3, its tail 18 dB/mm) reads 102.9, 105, 2.86, 0.42, 0.86, 1.26; the old cortex
+        # (1.0 mm, 30 dB/mm) 99.2, 100, 3.02, 0.53, 0.90, 1.67: three out
         ("bone surface", "mean"),
         ("bone surface", "median"),
         ("bone surface", "mean/SD"),
@@ -46,7 +51,9 @@ IN_BAND = {
         ("shadow", "mean"),
         ("shadow", "median"),
         # the cortex's ringing no longer reaches into the shadow band (30 dB/mm; 18 and a
-        # phase over 1.6 mm: mean/SD 2.04, lateral ACF 2.10)
+        # phase over 1.6 mm: mean/SD 2.04, lateral ACF 2.10; 18 again with the phase over
+        # 0.8 mm and the line at the pulse's length: 2.36 and 2.53 against the real shadow
+        # under the line at its peak, 2.72 and 2.18)
         ("shadow", "mean/SD"),
         ("shadow", "ACF axial mm"),
         ("shadow", "ACF lateral mm"),
@@ -502,8 +509,8 @@ def test_the_bone_line_is_a_sharp_peak_over_a_glow(shared):
     0.73-0.77 of the peak's. The phantom's cortex echo spread over 1.0 mm of depth with a
     30 dB/mm tail (up to the tenth tuning) was a smooth bump: 1.69 and 1.58 mm thick on the
     forearm and shoulder slabs, ACF 0.52 and 0.64; spread over 0.3 mm with an 18 dB/mm tail
-    (bmode.BONE_DEPTH_SPREAD_MM, the presets' surface_decay_db_per_mm) 1.26-1.35 mm and
-    0.42-0.53."""
+    (bmode.BONE_DEPTH_SPREAD_MM, the presets' surface_decay_db_per_mm) 1.26-1.27 mm and
+    0.42-0.49."""
     seq = read_sequence_file(shared(*PLUS))
     real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
     rp = realism.line_profile(real)

@@ -276,8 +276,8 @@ def test_formed_bone_line_has_the_built_lines_peak_and_glow(formed_wrist):
     bmode.BONE_DEPTH_SPREAD_MM, its tail stored in the echo model, the surface's and the
     ringing's phase cells from that spread, husp.scanner.scatterers): the formed line's mean
     profile down the beam about its peak is the built one's within 15 % from 0.25 mm above
-    it to 2 mm below (formed 110, 131, 110, 96, 73, 55, 39 grey against built 110, 140,
-    114, 97, 79, 56, 39 at -0.25 .. +2 mm), a peak fallen to under 0.65 of itself by 1 mm."""
+    it to 2 mm below (formed 110, 131, 110, 94, 72, 54, 38 grey against built 109, 140,
+    114, 97, 80, 58, 42 at -0.25 .. +2 mm), a peak fallen to under 0.65 of itself by 1 mm."""
     formed = realism.line_profile([formed_wrist])
     built = realism.line_profile([_slab_labelled("wrist forearm SAX")])
     for d in (-0.25, 0.0, 0.25, 0.5, 1.0, 1.5, 2.0):
