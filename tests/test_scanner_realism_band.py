@@ -61,8 +61,9 @@ IN_BAND = [
     ("shadow", "ACF axial mm"),
     # (the shadow's lateral ACF, formed 1.49 against the band's line's 1.70, is out against
     # the real shadow under the line at its peak, 2.18 (the eleventh tuning): formed 1.40
-    # where the built slab reads 2.48; the formed haze alone reads 1.63, so the formed
-    # shadow's texture across, not its ringing, is short: docs/phantom.md §8)
+    # where the built slab reads 2.53; on the built image's shadow mask the formed image
+    # reads 2.23, so the band its own line sets, not its texture, is what differs:
+    # docs/phantom.md §8)
 ]
 #: the muscle's histogram distance to the real scan's (grey levels): 16.1 before the
 #: render-time model followed the build's muscle and bone (husp.scanner.scatterers)
