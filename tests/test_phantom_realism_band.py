@@ -502,6 +502,36 @@ def test_line_profile_reads_a_known_line():
     assert all(np.isnan(v) for v in realism.line_profile([realism.Labelled(img, {}, mm)]).values())
 
 
+def test_line_grain_reads_columns_and_grains_apart(shared):
+    """realism.line_grain_mm leaves the line's mean profile out: a line whose columns are
+    each one level (the profile times a factor per column, 1.2 mm of mask) reads as long as
+    its column, the same line with a texture of known length down the beam (white noise
+    smoothed over 0.2 mm FWHM: its ACF 0.28 mm) reads short, and the real line at its
+    peak (BoneUltrasound_L14, frames 5/10/15) reads 0.31-0.48 mm, 0.39 pooled: grains
+    about the pulse's length, not columns (docs/phantom.md §8, the eleventh tuning,
+    continued)."""
+    mm, h, w = 0.05, 200, 400
+    rng = np.random.default_rng(5)
+    d = (np.arange(h) - 100) * mm
+    prof = 60.0 + 100.0 * np.exp(-np.abs(d) / 0.4)
+    level = np.exp(0.3 * ndimage.gaussian_filter1d(rng.standard_normal(w), 1.0 / mm))
+    line = np.full(w, 100.0)
+    mask = (np.abs(d) <= 0.6)[:, None] & np.ones(w, bool)
+    cols = realism.Labelled(np.clip(prof[:, None] * level, 0, 255), {"bone surface": mask},
+                            mm, line)  # fmt: skip
+    assert realism.line_grain_mm([cols]) > 1.0
+    grain = ndimage.gaussian_filter(rng.standard_normal((h, w)), (0.2 / 2.3548 / mm, 1.0))
+    grains = np.clip(prof[:, None] * np.exp(0.3 * grain / grain.std()), 0, 255)
+    got = realism.line_grain_mm([realism.Labelled(grains, {"bone surface": mask}, mm, line)])
+    assert 0.15 < got < 0.45, got
+    seq = read_sequence_file(shared(*PLUS))
+    real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
+    each = [realism.line_grain_mm([im]) for im in real]
+    assert all(0.25 < g < 0.55 for g in each), each
+    assert realism.line_grain_mm(real) == pytest.approx(0.39, abs=0.03)
+    assert np.isnan(realism.line_grain_mm([realism.Labelled(grains, {}, mm)]))
+
+
 def test_the_bone_line_is_a_sharp_peak_over_a_glow(shared):
     """The real line at its peak is one sharp peak about the pulse's length over a glow
     (docs/phantom.md §8, the eleventh tuning): 1.24 mm across at half its height above the

@@ -283,6 +283,33 @@ def line_profile(images: list[Labelled], depths_mm=LINE_PROFILE_MM) -> dict[floa
     return out
 
 
+def line_grain_mm(images: list[Labelled]) -> float:
+    """The bone line's texture down the beam: the ACF FWHM (mm, axial, acf_widths) over its
+    mask of each image less the line's mean profile (each pixel less the mean grey, over
+    its image's line, at its depth from the line), so the peak's shape is left out and what
+    is left is how the echo varies within the line. The real line at its peak
+    (BoneUltrasound_L14, frames 5/10/15) reads 0.31-0.48 mm, its grains about the pulse's
+    length; a cortex echo coherent down each column reads as long as the column's mask
+    (1.0-1.7 mm: each column one level; docs/phantom.md §8, the eleventh tuning, continued)."""
+    imgs, masks, sp = [], [], []
+    for im in images:
+        line, m = im.bone_line, im.masks.get("bone surface")
+        if line is None or m is None or not m.any():
+            continue
+        h = im.pixels.shape[0]
+        d = np.round(np.arange(h)[:, None] - np.nan_to_num(line)[None, :]).astype(int)
+        off = d[m]
+        lo = off.min()
+        sums = np.bincount(off - lo, weights=im.pixels[m].astype(float))
+        mean = sums / np.maximum(np.bincount(off - lo), 1)
+        res = np.zeros(im.pixels.shape)
+        res[m] = im.pixels[m] - mean[off - lo]
+        imgs.append(res)
+        masks.append(m)
+        sp.append(im.mm_per_px)
+    return acf_widths(imgs, masks, sp)[0] if imgs else float("nan")
+
+
 def line_course(line: np.ndarray, mm_per_px: float, smooth_mm: float = 1.0) -> np.ndarray:
     """The line's course: its rows smoothed along it over `smooth_mm` (a Gaussian's FWHM;
     the per-column peak's one-pixel jitter is not the line's course), carried over its
