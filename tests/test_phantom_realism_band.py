@@ -37,6 +37,11 @@ IN_BAND = {
         ("fascia", "mean/SD"),
         ("fascia", "ACF axial mm"),
         ("fascia", "ACF lateral mm"),
+        # against the real line at its peak (realism.REAL_LINE_SEARCH_MM, the eleventh
+        # tuning: 124, 119, 3.55, 0.39, 0.81, 1.24 where the glow's line read 107, 100, 2.95,
+        # 0.52, 0.79, 1.68): the cortex's echo at the pulse's length (BONE_DEPTH_SPREAD_MM
+        # 0.3, its tail 18 dB/mm) reads 102.9, 105, 2.86, 0.42, 0.86, 1.26; the old cortex
+        # (1.0 mm, 30 dB/mm) 99.2, 100, 3.02, 0.53, 0.90, 1.67: three out
         ("bone surface", "mean"),
         ("bone surface", "median"),
         ("bone surface", "mean/SD"),
@@ -49,7 +54,9 @@ IN_BAND = {
         ("shadow", "mean"),
         ("shadow", "median"),
         # the cortex's ringing no longer reaches into the shadow band (30 dB/mm; 18 and a
-        # phase over 1.6 mm: mean/SD 2.04, lateral ACF 2.10)
+        # phase over 1.6 mm: mean/SD 2.04, lateral ACF 2.10; 18 again with the phase over
+        # 0.8 mm and the line at the pulse's length: 2.36 and 2.53 against the real shadow
+        # under the line at its peak, 2.72 and 2.18)
         ("shadow", "mean/SD"),
         ("shadow", "ACF axial mm"),
         ("shadow", "ACF lateral mm"),
@@ -471,16 +478,87 @@ def test_shadow_measures_read_known_images():
 
 def test_the_real_line_is_taken_at_its_brightest_row(shared):
     """The real scan's bone line lies at its brightest row (the image smoothed over 0.1 mm
-    along the beam) with REAL_LINE_SEARCH_MM, as the phantom's does with 1 mm: the real
-    finder's row lies in the glow under the cortex, 1.37 mm under the peak (median), and
-    the 1 mm window the band's figures keep stops at its edge on the glow's slope
-    (docs/phantom.md §8, the tenth tuning): in frames 5, 10 and 15 no row within 1 mm of
-    the line is brighter in 96-100 % of the columns with REAL_LINE_SEARCH_MM, in 1-16 % with
-    1 mm."""
+    along the beam) by default (REAL_LINE_SEARCH_MM), as the phantom's does with 1 mm: the
+    real finder's row lies in the glow under the cortex, 1.37 mm under the peak (median),
+    and a 1 mm window (the reference up to the tenth tuning) stops at its edge on the
+    glow's slope (docs/phantom.md §8, the tenth and eleventh tunings): in frames 5, 10 and
+    15 no row within 1 mm of the line is brighter in 96-100 % of the columns by default,
+    in 1-16 % with 1 mm."""
     seq = read_sequence_file(shared(*PLUS))
     for f in (5, 10, 15):
         img = np.asarray(seq.pixels[f], np.uint8)
-        peak = realism.real_masks(img, REAL_MM_PER_PX, line_search_mm=realism.REAL_LINE_SEARCH_MM)
+        peak = realism.real_masks(img, REAL_MM_PER_PX)
         assert np.isfinite(peak.bone_line).sum() > 100
         assert realism.line_at_peak(peak) >= 0.9, (f, realism.line_at_peak(peak))
-        assert realism.line_at_peak(realism.real_masks(img, REAL_MM_PER_PX)) < 0.2
+        glow = realism.real_masks(img, REAL_MM_PER_PX, line_search_mm=1.0)
+        assert realism.line_at_peak(glow) < 0.2
+
+
+def test_line_profile_reads_a_known_line():
+    """realism.line_profile on a line whose depth profile is known: a Gaussian peak of
+    0.3 mm FWHM at 200 grey over a glow falling 10 grey a mm into a shadow of 20."""
+    mm, h, w = 0.05, 400, 100
+    d = (np.arange(h) - 150) * mm
+    prof = 200.0 * np.exp(-4 * np.log(2) * (d / 0.3) ** 2)
+    prof = np.maximum(prof, np.where(d > 0, np.maximum(60.0 - 10.0 * d, 20.0), 20.0))
+    img = np.repeat(np.clip(prof, 0, 255)[:, None], w, axis=1).astype(np.uint8)
+    im = realism.Labelled(img, {}, mm, np.full(w, 150.0))
+    got = realism.line_profile([im])
+    assert got[0.0] == pytest.approx(200.0, rel=0.05)  # less the 0.03 mm smoothing
+    assert got[-0.25] == pytest.approx(200.0 * 2 ** (-4 * (0.25 / 0.3) ** 2), rel=0.15)
+    assert got[0.25] == pytest.approx(57.5, rel=0.05)  # the glow over the peak's flank
+    assert got[1.0] == pytest.approx(50.0, abs=2.0) and got[3.0] == pytest.approx(30.0, abs=2.0)
+    assert got[-1.0] == pytest.approx(20.0, abs=2.0)
+    assert all(np.isnan(v) for v in realism.line_profile([realism.Labelled(img, {}, mm)]).values())
+
+
+def test_line_grain_reads_columns_and_grains_apart(shared):
+    """realism.line_grain_mm leaves the line's mean profile out: a line whose columns are
+    each one level (the profile times a factor per column, 1.2 mm of mask) reads as long as
+    its column, the same line with a texture of known length down the beam (white noise
+    smoothed over 0.2 mm FWHM: its ACF 0.28 mm) reads short, and the real line at its
+    peak (BoneUltrasound_L14, frames 5/10/15) reads 0.31-0.48 mm, 0.39 pooled: grains
+    about the pulse's length, not columns (docs/phantom.md §8, the eleventh tuning,
+    continued)."""
+    mm, h, w = 0.05, 200, 400
+    rng = np.random.default_rng(5)
+    d = (np.arange(h) - 100) * mm
+    prof = 60.0 + 100.0 * np.exp(-np.abs(d) / 0.4)
+    level = np.exp(0.3 * ndimage.gaussian_filter1d(rng.standard_normal(w), 1.0 / mm))
+    line = np.full(w, 100.0)
+    mask = (np.abs(d) <= 0.6)[:, None] & np.ones(w, bool)
+    cols = realism.Labelled(np.clip(prof[:, None] * level, 0, 255), {"bone surface": mask},
+                            mm, line)  # fmt: skip
+    assert realism.line_grain_mm([cols]) > 1.0
+    grain = ndimage.gaussian_filter(rng.standard_normal((h, w)), (0.2 / 2.3548 / mm, 1.0))
+    grains = np.clip(prof[:, None] * np.exp(0.3 * grain / grain.std()), 0, 255)
+    got = realism.line_grain_mm([realism.Labelled(grains, {"bone surface": mask}, mm, line)])
+    assert 0.15 < got < 0.45, got
+    seq = read_sequence_file(shared(*PLUS))
+    real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
+    each = [realism.line_grain_mm([im]) for im in real]
+    assert all(0.25 < g < 0.55 for g in each), each
+    assert realism.line_grain_mm(real) == pytest.approx(0.39, abs=0.03)
+    assert np.isnan(realism.line_grain_mm([realism.Labelled(grains, {}, mm)]))
+
+
+def test_the_bone_line_is_a_sharp_peak_over_a_glow(shared):
+    """The real line at its peak is one sharp peak about the pulse's length over a glow
+    (docs/phantom.md §8, the eleventh tuning): 1.24 mm across at half its height above the
+    shadow, its ACF 0.39 mm down the beam, its grey at 0.25 mm either side of the peak
+    0.73-0.77 of the peak's. The phantom's cortex echo spread over 1.0 mm of depth with a
+    30 dB/mm tail (up to the tenth tuning) was a smooth bump: 1.69 and 1.58 mm thick on the
+    forearm and shoulder slabs, ACF 0.52 and 0.64; spread over 0.3 mm with an 18 dB/mm tail
+    (bmode.BONE_DEPTH_SPREAD_MM, the presets' surface_decay_db_per_mm) 1.26-1.27 mm and
+    0.42-0.49."""
+    seq = read_sequence_file(shared(*PLUS))
+    real = [realism.real_masks(seq.pixels[f], REAL_MM_PER_PX) for f in (5, 10, 15)]
+    rp = realism.line_profile(real)
+    assert rp[0.0] > 1.2 * max(rp[-0.25], rp[0.25]) and rp[1.0] < 0.6 * rp[0.0], rp
+    for name in ("wrist forearm SAX", "shoulder SAX"):
+        st = _slab_stats(name)["bone surface"].figures()
+        assert st["line thickness mm"] < 1.45, (name, st)
+        assert st["ACF axial mm"] < 0.58, (name, st)
+        p = realism.line_profile([_slab_labelled(name)])
+        # a peak: brighter than 0.25 mm either side of it, and fallen by the first mm
+        assert p[0.0] > 1.1 * max(p[-0.25], p[0.25]) and p[1.0] < 0.65 * p[0.0], (name, p)

@@ -29,6 +29,7 @@ from tests.test_phantom_realism_band import (
     PROBE_MM,
     REAL_MM_PER_PX,
     SLABS,
+    _slab_labelled,
     _slab_stats,
 )
 
@@ -66,10 +67,13 @@ IN_BAND = [
     ("shadow", "mean"),
     ("shadow", "median"),
     ("shadow", "ACF axial mm"),
-    # (its lateral ACF: the cortex's ringing reached into the shadow band, generator 6: 2.11
-    # against 1.70; the presets' ringing decays at 30 dB/mm, was 18: formed 1.49, build
-    # 1.73; out with the new draw, 1.33, -22 %, seeds +1 and +2 1.19 and 1.68, main's +0..+2
-    # 1.45, 1.21, 1.76: it moves with the draw above the radius, the eleventh tuning)
+    # (the shadow's lateral ACF, out for two reasons found apart (the eleventh tuning,
+    # docs/phantom.md §8): against the real shadow under the line at its peak, 2.18, the
+    # formed image reads 1.40 where the built slab reads 2.53, and on the built image's
+    # shadow mask the formed image reads 2.23, so the band its own line sets, not its
+    # texture, is what differs; and it moves with the draw above the radius: 1.33 on the
+    # draw made independent of the labels, seeds +1 and +2 1.19 and 1.68, main's +0..+2
+    # 1.45, 1.21, 1.76)
 ]
 #: the muscle's histogram distance to the real scan's (grey levels): 16.1 before the
 #: render-time model followed the build's muscle and bone (husp.scanner.scatterers); 8.4
@@ -156,12 +160,18 @@ def long_axis_slab(wrist_phantom):
 
 
 @pytest.fixture(scope="module")
-def formed_wrist_stats(wrist_slab):
-    """The tissues' figures of the forearm slab's plane formed at render time."""
+def formed_wrist(wrist_slab):
+    """The forearm slab's plane formed at render time, its tissues (realism.Labelled)."""
     slab, params = wrist_slab
     img, lab = formed_slab_image(slab, params)
     kinds = {s.label: s.kind for s in slab.structures}
-    return realism.tissue_stats([realism.phantom_masks(img, lab, kinds, DISPLAY_MM_PER_PX)])
+    return realism.phantom_masks(img, lab, kinds, DISPLAY_MM_PER_PX)
+
+
+@pytest.fixture(scope="module")
+def formed_wrist_stats(formed_wrist):
+    """The tissues' figures of the forearm slab's plane formed at render time."""
+    return realism.tissue_stats([formed_wrist])
 
 
 def test_formed_image_lies_in_the_band_of_the_real_scan(shared, formed_wrist_stats):
@@ -268,3 +278,18 @@ def test_formed_long_axis_muscle_and_fascia_are_as_bright_as_the_built_ones(long
         f, b = (stats[n][tissue].figures()["mean"] for n in ("formed", "built"))
         print(f"long axis {tissue} mean: formed {f:.1f}, built {b:.1f}")
         assert abs(f / b - 1) < 0.1, (tissue, f, b)
+
+
+def test_formed_bone_line_has_the_built_lines_peak_and_glow(formed_wrist):
+    """The render time describes the build's cortex (one description: its echo spread over
+    bmode.BONE_DEPTH_SPREAD_MM, its tail stored in the echo model, the surface's and the
+    ringing's phase cells from that spread, husp.scanner.scatterers): the formed line's mean
+    profile down the beam about its peak is the built one's within 15 % from 0.25 mm above
+    it to 2 mm below (formed 110, 131, 110, 94, 72, 54, 38 grey against built 109, 140,
+    114, 97, 80, 58, 42 at -0.25 .. +2 mm), a peak fallen to under 0.65 of itself by 1 mm."""
+    formed = realism.line_profile([formed_wrist])
+    built = realism.line_profile([_slab_labelled("wrist forearm SAX")])
+    for d in (-0.25, 0.0, 0.25, 0.5, 1.0, 1.5, 2.0):
+        print(f"{d:+.2f} mm: formed {formed[d]:.0f}, built {built[d]:.0f}")
+        assert abs(formed[d] / built[d] - 1) < 0.15, (d, formed[d], built[d])
+    assert formed[1.0] < 0.65 * formed[0.0] and formed[0.0] > formed[0.25], formed
