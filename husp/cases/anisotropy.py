@@ -187,46 +187,36 @@ class Anisotropy:
         out[vs, us] = np.clip(np.rint(val), 0, 255).astype(pixels.dtype)
         return out
 
-    def shader(self, plane: np.ndarray, engine=None):
-        """apply(pixels, labels, plane, engine) for 8-bit images made band by band
-        (husp.cases.plain_frame shades each band as soon as it is resliced):
-        shade(pixels, labels, start, stop) darkens rows [start, stop) of `pixels` in place,
-        the same grey levels as apply; None where apply's compiled kernel would not run."""
+    def shader(self, plane: np.ndarray, engine=None, at=None):
+        """apply(pixels, labels, plane, engine, at) for 8-bit images made band by band
+        (husp.cases.plain_frame shades each band as soon as it is resliced, husp.tissue.warp
+        as soon as it is warped, in their hand-offs): shade(pixels, labels, start, stop)
+        darkens rows [start, stop) of `pixels` in place, the same grey levels as apply;
+        None where apply's compiled kernel would not run (the reference engine, labels
+        wider than 8 bits): use apply then."""
         c = self._kernel_setup() if kernel.check_engine(engine) == "fast" else None
         if c is None:
             return None
         c, kept = self._for_plane(c, plane)
-        rows = kernel.anisotropy_rows(c)
+        if at is None:
+            rows, shape = kernel.anisotropy_rows(c), None
+        else:
+            mu, mv = (np.ascontiguousarray(m, dtype=np.float32) for m in at)
+            rows, shape, kept = kernel.anisotropy_rows_at(c, mu, mv), mu.shape, (*kept, mu, mv)
 
+        # _kept: the arrays the kernel's structure points into, alive with shade
         def shade(pixels: np.ndarray, labels: np.ndarray, start: int, stop: int,
                   _kept=kept) -> None:  # fmt: skip
-            if not (pixels.dtype == labels.dtype == np.uint8 and pixels.shape == labels.shape):
-                raise ValueError("shade: 8-bit pixels and labels of one shape")
+            if not (pixels.dtype == labels.dtype == np.uint8 and pixels.shape == labels.shape
+                    and shape in (None, pixels.shape)):  # fmt: skip
+                raise ValueError("shade: 8-bit pixels and labels of one shape (the map's)")
             rows(pixels, labels, start, stop)
 
         return shade
 
     def shader_at(self, plane: np.ndarray, at: tuple[np.ndarray, np.ndarray], engine=None):
-        """apply(pixels, labels, plane, engine, at) for 8-bit images made band by band
-        (husp.tissue.warp shades each band as soon as it is warped, in its hand-off):
-        shade(pixels, labels, start, stop) darkens rows [start, stop) of `pixels` in place,
-        the same grey levels as apply; None where apply's compiled kernel would not run
-        (the reference engine, labels wider than 8 bits): use apply then."""
-        c = self._kernel_setup() if kernel.check_engine(engine) == "fast" else None
-        if c is None:
-            return None
-        c, kept = self._for_plane(c, plane)
-        mu, mv = (np.ascontiguousarray(m, dtype=np.float32) for m in at)
-        rows = kernel.anisotropy_rows_at(c, mu, mv)
-
-        # _kept: the plane's arrays the kernel's structure points into, alive with shade
-        def shade(pixels: np.ndarray, labels: np.ndarray, start: int, stop: int,
-                  _kept=kept) -> None:  # fmt: skip
-            if not (pixels.dtype == labels.dtype == np.uint8 and pixels.shape == mu.shape):
-                raise ValueError("shade: 8-bit pixels and labels of the map's shape")
-            rows(pixels, labels, start, stop)
-
-        return shade
+        """shader(plane, engine, at): the fibres read through the sampling map `at`."""
+        return self.shader(plane, engine, at)
 
     def _for_plane(self, c, plane: np.ndarray):
         """The kernel's structure for this image's plane (a copy of `c` pointing at the

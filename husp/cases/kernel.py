@@ -864,15 +864,8 @@ def anisotropy_apply(c: CAnisotropy, pixels: np.ndarray, labels: np.ndarray) -> 
     """Darken the fibrous pixels of `pixels` ((H, W) uint8, C-contiguous, in place) with
     `labels` ((H, W) uint8) under the set-up `c` (its per-plane fields filled in)."""
     h, w = pixels.shape
-    fn = load_library().husp_anisotropy_u8
-
-    def band(start: int, stop: int) -> int:  # rows [start, stop): their pixels and labels
-        return fn(ctypes.byref(c), pixels[start:stop].ctypes.data,
-                  labels[start:stop].ctypes.data, int(w), start, stop - start)  # fmt: skip
-
-    rc = min(bands.run(band, h, w * h), default=0)
-    if rc != 0:
-        raise ValueError(f"anisotropy kernel refused its arguments ({rc})")
+    shade = anisotropy_rows(c)
+    bands.run(lambda start, stop: shade(pixels, labels, start, stop), h, w * h)
 
 
 def anisotropy_rows(c: CAnisotropy):

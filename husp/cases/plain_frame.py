@@ -10,7 +10,7 @@ each band of rows is resliced, labelled and shaded by one core while its rows ar
 core's cache: the same kernels on the same rows, so the same pixels bit for bit as reslice()
 then Anisotropy.apply() (tests/test_case_plain_frame.py).
 
-    both = plain_frame(case, anisotropy, plane, width, height, engine)  # (pixels, labels)
+    pixels, labels = plain_frame(volume, labels, anisotropy, plane, width, height, engine)
 """
 
 from __future__ import annotations
